@@ -1,0 +1,141 @@
+"""The swept solid mesh of one tow, with one material orientation per element."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from wovenflow.data.arrays import frozen
+from wovenflow.data.elements import HEX8_FACES, WEDGE6_QUAD_FACES, WEDGE6_TRI_FACES
+from wovenflow.data.payload import register
+
+__all__ = ["TowMesh"]
+
+
+@register
+@dataclass(frozen=True)
+class TowMesh:
+    """Fiber-aligned solid mesh of one tow.
+
+    Element index ``e`` runs over hexahedra first (``0 .. h-1``), then wedges (``h .. h+w-1``).
+
+    Attributes
+    ----------
+    name, role : str
+    nodes : (n, 3) float64
+    hexahedra : (h, 8) int64
+        C3D8R connectivity in the order of :mod:`wovenflow.data.elements`, positive volume.
+    wedges : (w, 6) int64
+        C3D6 connectivity (only with the triangle section-mesh option; empty by default).
+    orientations : (h + w, 3, 3) float64
+        Rows are material axes 1 (fiber), 2, 3 at each element centroid; orthonormal, right-handed.
+    skin_element : (f,) int64
+        Element index of each outer skin face.
+    skin_face : (f,) int64
+        Local face id of each skin face (row of ``HEX8_FACES`` for hexahedra; 0-1 triangle and 2-4
+        quadrilateral faces for wedges as in ``WEDGE6_TRI_FACES`` / ``WEDGE6_QUAD_FACES``).
+    profile_centroids : (p, 3) float64
+        Centroids of the seeded sections (p = number of sections = segments + 1).
+    profile_axes : (p, 3, 3) float64
+        Material frames of the sections.
+    profile_seeds : (p, s, 3) float64
+        The perimeter seeds of each section (s = ``perimeter_seeds``), corresponding across sections.
+    report : dict
+        Quality record (counts, scaled Jacobian min/mean, aspect ratio, volumes, skin distance, axis
+        angle) and what later stages did (de-penetration moves ...).
+    """
+
+    name: str
+    role: str
+    nodes: np.ndarray
+    hexahedra: np.ndarray
+    wedges: np.ndarray
+    orientations: np.ndarray
+    skin_element: np.ndarray
+    skin_face: np.ndarray
+    profile_centroids: np.ndarray
+    profile_axes: np.ndarray
+    profile_seeds: np.ndarray
+    report: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "nodes", frozen(self.nodes, np.float64, (None, 3), "nodes"))
+        object.__setattr__(self, "hexahedra", frozen(self.hexahedra, np.int64, (None, 8), "hexahedra"))
+        object.__setattr__(self, "wedges", frozen(self.wedges, np.int64, (None, 6), "wedges"))
+        m = len(self.hexahedra) + len(self.wedges)
+        object.__setattr__(self, "orientations", frozen(self.orientations, np.float64, (m, 3, 3), "orientations"))
+        object.__setattr__(self, "skin_element", frozen(self.skin_element, np.int64, (None,), "skin_element"))
+        f = len(self.skin_element)
+        object.__setattr__(self, "skin_face", frozen(self.skin_face, np.int64, (f,), "skin_face"))
+        object.__setattr__(self, "profile_centroids", frozen(self.profile_centroids, np.float64, (None, 3), "profile_centroids"))
+        p = len(self.profile_centroids)
+        object.__setattr__(self, "profile_axes", frozen(self.profile_axes, np.float64, (p, 3, 3), "profile_axes"))
+        object.__setattr__(self, "profile_seeds", frozen(self.profile_seeds, np.float64, (p, None, 3), "profile_seeds"))
+        for label, conn in (("hexahedra", self.hexahedra), ("wedges", self.wedges)):
+            if conn.size and (conn.min() < 0 or conn.max() >= len(self.nodes)):
+                raise ValueError(f"tow {self.name}: {label} node index out of range [0, {len(self.nodes)})")
+
+    @property
+    def element_count(self) -> int:
+        """Number of solid elements (hexahedra + wedges)."""
+        return len(self.hexahedra) + len(self.wedges)
+
+    def skin_polygons(self) -> tuple[np.ndarray, np.ndarray]:
+        """Node ids of the skin faces: ``(quads (fq, 4), triangles (ft, 3))`` with outward order.
+
+        Also see :meth:`skin_face_rows`, which says which skin face each row came from.
+        """
+        quads, tris, _, _ = self._skin_split()
+        return quads, tris
+
+    def skin_face_rows(self) -> tuple[np.ndarray, np.ndarray]:
+        """Indices into ``skin_element`` of the rows of :meth:`skin_polygons` (quads, triangles)."""
+        _, _, quad_rows, tri_rows = self._skin_split()
+        return quad_rows, tri_rows
+
+    def _skin_split(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        h = len(self.hexahedra)
+        is_hex = self.skin_element < h
+        hex_rows = np.flatnonzero(is_hex)
+        quads = [np.take_along_axis(self.hexahedra[self.skin_element[hex_rows]], HEX8_FACES[self.skin_face[hex_rows]], axis=1)]
+        quad_rows = [hex_rows]
+        tris = [np.zeros((0, 3), dtype=np.int64)]
+        tri_rows = [np.zeros(0, dtype=np.int64)]
+        wedge_rows = np.flatnonzero(~is_hex)
+        if len(wedge_rows):
+            wedge = self.wedges[self.skin_element[wedge_rows] - h]
+            local = self.skin_face[wedge_rows]
+            is_tri = local < 2
+            rows_t = wedge_rows[is_tri]
+            tris.append(np.take_along_axis(wedge[is_tri], WEDGE6_TRI_FACES[local[is_tri]], axis=1))
+            tri_rows.append(rows_t)
+            rows_q = wedge_rows[~is_tri]
+            quads.append(np.take_along_axis(wedge[~is_tri], WEDGE6_QUAD_FACES[local[~is_tri] - 2], axis=1))
+            quad_rows.append(rows_q)
+        return (
+            np.concatenate(quads).astype(np.int64),
+            np.concatenate(tris).astype(np.int64),
+            np.concatenate(quad_rows).astype(np.int64),
+            np.concatenate(tri_rows).astype(np.int64),
+        )
+
+    def skin_triangles(self) -> tuple[np.ndarray, np.ndarray]:
+        """Triangulated skin: ``(triangles (t, 3) int64 outward, source_row (t,) int64)``.
+
+        Each quad gives two triangles (0,1,2) and (0,2,3); ``source_row`` indexes ``skin_element``.
+        """
+        quads, tris, quad_rows, tri_rows = self._skin_split()
+        triangles = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]], tris])
+        rows = np.concatenate([quad_rows, quad_rows, tri_rows])
+        return triangles, rows
+
+    def with_nodes(self, nodes: np.ndarray, report: dict[str, Any] | None = None) -> TowMesh:
+        """Return a copy with moved nodes (same connectivity) and the report updated with ``report``."""
+        merged = dict(self.report) if report is None else {**self.report, **report}
+        return TowMesh(
+            self.name, self.role, nodes, self.hexahedra, self.wedges, self.orientations,
+            self.skin_element, self.skin_face, self.profile_centroids, self.profile_axes,
+            self.profile_seeds, merged,
+        )
