@@ -24,8 +24,18 @@ __all__ = [
 ]
 
 
+def _restore(cls: type, args: tuple[object, ...], state: dict[str, object]) -> Exception:
+    error = Exception.__new__(cls)
+    error.args = args
+    error.__dict__.update(state)
+    return error  # type: ignore[no-any-return]
+
+
 class WovenflowError(Exception):
-    """Base class of every error wovenflow raises on purpose."""
+    """Base class of every error wovenflow raises on purpose (picklable across processes)."""
+
+    def __reduce__(self) -> tuple[object, ...]:
+        return (_restore, (type(self), self.args, dict(self.__dict__)))
 
 
 def _compose(what: str, **where: object) -> str:

@@ -6,6 +6,7 @@ in :mod:`wovenflow.data.payload` so the store can write and read it without know
 """
 
 from wovenflow.data.contact import TowTouch
+from wovenflow.data.files import FileBundle
 from wovenflow.data.matrix import MatrixMesh
 from wovenflow.data.neighbours import NeighbourGraph
 from wovenflow.data.payload import ARTIFACT_TYPES, decode, encode
@@ -16,6 +17,7 @@ from wovenflow.data.towmesh import TowMesh
 __all__ = [
     "ARTIFACT_TYPES",
     "DomainSurface",
+    "FileBundle",
     "MatrixMesh",
     "NeighbourGraph",
     "TowMesh",

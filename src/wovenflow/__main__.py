@@ -1,0 +1,5 @@
+"""``python -m wovenflow``."""
+
+from wovenflow.cli.main import entry
+
+entry()

@@ -1,0 +1,357 @@
+"""The Python entry points: :func:`run`, :func:`plan` and :func:`sweep` (front layer).
+
+``run`` loads a workflow, plans phase 1 (geometry), executes it, plans phase 2 from the neighbour graph,
+executes it, writes the exported files into the output folder and returns the run record (the JSON
+object ``wovenflow run --json`` prints, schema ``data_schemas/run.schema.json``).
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import time
+import uuid
+from collections.abc import Callable, Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from wovenflow.config.loading import load_workflow_file
+from wovenflow.config.models import Workflow
+from wovenflow.data import NeighbourGraph, decode
+from wovenflow.errors import InputError, WovenflowError
+from wovenflow.graphspec import NodeRequest
+from wovenflow.pipeline import STAGE_ORDER, geometry_requests, model_requests, tow_sources
+from wovenflow.runtime.execute import FAILED
+from wovenflow.runtime.graph import Plan, plan_nodes
+from wovenflow.runtime.keys import canonical_json, digest_bytes
+from wovenflow.runtime.progress import ProgressPoller
+from wovenflow.runtime.schedulers import open_scheduler, run_plan
+from wovenflow.runtime.store import ArtifactStore
+
+__all__ = ["DEFAULT_STORE", "RunFailed", "plan", "run", "sweep"]
+
+DEFAULT_STORE = os.path.join(".wovenflow", "store")
+
+ProgressCallback = Callable[[dict[str, dict[str, int]]], None]
+
+
+class RunFailed(WovenflowError):
+    """A run stopped on a failed node; ``record`` holds the run record written so far."""
+
+    def __init__(self, message: str, record: dict[str, Any]) -> None:
+        super().__init__(message)
+        self.record = record
+
+
+@dataclass
+class _Loaded:
+    workflow: Workflow
+    base_dir: Path
+    source: str
+
+
+def _load(workflow: Workflow | str | os.PathLike[str], overrides: Iterable[str] | None) -> _Loaded:
+    if isinstance(workflow, Workflow):
+        if overrides:
+            from wovenflow.config.loading import apply_overrides, validate_mapping
+
+            workflow = validate_mapping(apply_overrides(workflow.model_dump(mode="json"), overrides))
+        return _Loaded(workflow, Path.cwd(), "<model>")
+    model, base_dir, _ = load_workflow_file(workflow, overrides)
+    return _Loaded(model, base_dir, str(workflow))
+
+
+def _workflow_digest(workflow: Workflow) -> str:
+    data = workflow.model_dump(mode="json")
+    data.pop("runtime", None)
+    return digest_bytes(canonical_json(data))
+
+
+def _previous(store: ArtifactStore, name: str) -> dict[str, tuple[str, str]]:
+    entries = store.refs().get(name, [])
+    return {e[2]: (e[0], e[1]) for e in entries if len(e) >= 3}  # type: ignore[misc]
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+
+
+def _estimate_guard(workflow: Workflow, store: ArtifactStore, plan1: Plan) -> None:
+    """Refuse absurd sizes before the tow stages start (estimate from the tow bounding boxes)."""
+    import numpy as np
+
+    total = 0.0
+    for node in plan1.nodes:
+        if node.stage != "tow_surface" or not store.has(node.stage, node.key):
+            continue
+        arrays, attrs = store.read(node.stage, node.key)
+        vertices = arrays["vertices"]
+        axis = np.asarray(arrays["major_axis"], dtype=float)
+        extent = float(np.ptp(vertices @ axis)) if len(vertices) else 0.0
+        total += (extent / workflow.tows.fiber_element_size + 1) * (workflow.tows.perimeter_seeds / 4) * workflow.tows.through_thickness
+    if total > workflow.tows.max_elements:
+        raise InputError(
+            f"this would create about {total:.3g} tow elements, over tows.max_elements = {workflow.tows.max_elements:.3g}; "
+            "use a larger fiber_element_size or fewer perimeter_seeds (or raise tows.max_elements)",
+            field="tows.fiber_element_size",
+        )
+
+
+class _Run:
+    """State of one run across its phases."""
+
+    def __init__(self, loaded: _Loaded, store: ArtifactStore, scheduler: str, workers: int, keep_going: bool,
+                 progress: ProgressCallback | None) -> None:
+        self.loaded, self.store = loaded, store
+        self.scheduler, self.workers, self.keep_going = scheduler, workers, keep_going
+        self.progress = progress
+        self.run_id = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S") + "-" + uuid.uuid4().hex[:8]
+        self.previous = _previous(store, loaded.workflow.name)
+        self.located: dict[str, tuple[str, str]] = {}
+        self.plans: list[Plan] = []
+        self.results: dict[str, Any] = {}
+        self.client_events: list[dict[str, Any]] = []
+        workflow = loaded.workflow
+        self.options = {"keep_going": keep_going, "task_timeout": workflow.runtime.task_timeout}
+
+    def plan(self, requests: Sequence[NodeRequest]) -> Plan:
+        plan = plan_nodes(requests, self.store, known=self.located, previous=self.previous)
+        for node in plan.nodes:
+            self.located[node.label] = (node.stage, node.key)
+            self.client_events.append({
+                "run_id": self.run_id, "node": node.label, "stage": node.stage, "key": node.key, "tow": node.tow,
+                "event": "hit" if node.cached else "planned", "why": node.why, "seconds": 0.0, "time": _now(),
+            })
+        self.plans.append(plan)
+        return plan
+
+    def execute(self, plan: Plan, get: Any) -> None:
+        if self.progress is not None:
+            with ProgressPoller(self.store, self.run_id, plan, self.progress):
+                self.results.update(run_plan(plan, self.store, self.run_id, get, self.options))
+        else:
+            self.results.update(run_plan(plan, self.store, self.run_id, get, self.options))
+
+    def failed_labels(self) -> set[str]:
+        failed = set()
+        for plan in self.plans:
+            for node in plan.nodes:
+                result = self.results.get(node.key)
+                if isinstance(result, Mapping) and FAILED in result:
+                    failed.add(node.label)
+        return failed
+
+
+def _record(run: _Run, wall: float, outputs: list[str], out_dir: Path, status: str) -> dict[str, Any]:
+    events = run.store.run_events(run.run_id) + run.client_events
+    stages: dict[str, dict[str, Any]] = {}
+    for name in STAGE_ORDER:
+        stages[name] = {"computed": 0, "cached": 0, "failed": 0, "skipped": 0, "seconds": 0.0}
+    lost = 0
+    failures = []
+    for e in events:
+        slot = stages.setdefault(e["stage"], {"computed": 0, "cached": 0, "failed": 0, "skipped": 0, "seconds": 0.0})
+        kind = e["event"]
+        if kind == "computed":
+            slot["computed"] += 1
+            slot["seconds"] += float(e.get("seconds", 0.0))
+        elif kind in ("hit", "lost_race"):
+            slot["cached"] += 1
+            lost += kind == "lost_race"
+        elif kind == "failed":
+            slot["failed"] += 1
+            failures.append({"node": e["node"], "stage": e["stage"], "tow": e.get("tow"), "error": e.get("why", "")})
+        elif kind == "skipped":
+            slot["skipped"] += 1
+    for slot in stages.values():
+        slot["seconds"] = round(slot["seconds"], 3)
+    stages = {k: v for k, v in stages.items() if any(v[c] for c in ("computed", "cached", "failed", "skipped"))}
+    return {
+        "run_id": run.run_id,
+        "workflow": run.loaded.workflow.name,
+        "workflow_digest": _workflow_digest(run.loaded.workflow),
+        "scheduler": run.scheduler,
+        "store": run.store.root,
+        "status": status,
+        "wall_seconds": round(wall, 3),
+        "stages": stages,
+        "outputs": outputs,
+        "out_dir": str(out_dir),
+        "failures": failures,
+        "lost_races": lost,
+    }
+
+
+def _write_outputs(store: ArtifactStore, export_key: tuple[str, str], out_dir: Path) -> list[str]:
+    bundle = decode(*store.read(*export_key))
+    out_dir.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, data in bundle.files().items():
+        path = out_dir / name
+        path.parent.mkdir(parents=True, exist_ok=True)
+        if not (path.is_file() and path.stat().st_size == len(data) and path.read_bytes() == data):
+            staging = path.with_name(path.name + f".{uuid.uuid4().hex[:6]}.part")
+            staging.write_bytes(data)
+            os.replace(staging, path)
+        written.append(str(path))
+    return written
+
+
+def run(
+    workflow: Workflow | str | os.PathLike[str],
+    *,
+    store: str | os.PathLike[str] | None = None,
+    out: str | os.PathLike[str] | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    overrides: Iterable[str] | None = None,
+    keep_going: bool | None = None,
+    progress: ProgressCallback | None = None,
+    phases: int = 2,
+) -> dict[str, Any]:
+    """Run a workflow end to end and return its run record.
+
+    Parameters
+    ----------
+    workflow : a workflow file path or a validated :class:`~wovenflow.config.Workflow`.
+    store : store folder or fsspec URL (default ``runtime.store`` or ``./.wovenflow/store``).
+    out : output folder (default ``out/<workflow name>/``).
+    scheduler : ``sync``, ``threads``, ``processes`` (default), ``distributed`` or ``tcp://host:port``.
+    workers : worker count for processes / distributed.
+    overrides : ``dotted.key=value`` strings applied before validation.
+    keep_going : finish every node that does not depend on a failed one.
+    progress : called with per-stage counts while nodes run.
+    phases : 1 runs only the geometry phase (used by ``validate``).
+
+    Raises
+    ------
+    RunFailed
+        When a node fails (without ``keep_going``); its ``record`` is the run record.
+    """
+    start = time.perf_counter()
+    loaded = _load(workflow, overrides)
+    wf = loaded.workflow
+    store_obj = ArtifactStore(store or wf.runtime.store or DEFAULT_STORE)
+    sched = scheduler or wf.runtime.scheduler
+    n_workers = workers or wf.runtime.workers
+    going = wf.runtime.keep_going if keep_going is None else keep_going
+    out_dir = Path(out) if out is not None else Path("out") / wf.name
+    state = _Run(loaded, store_obj, sched, n_workers, going, progress)
+    outputs: list[str] = []
+    status = "ok"
+    try:
+        sources = tow_sources(wf, loaded.base_dir)
+        with open_scheduler(sched, n_workers) as get:
+            plan1 = state.plan(geometry_requests(wf, loaded.base_dir, sources))
+            state.execute(plan1, get)
+            if phases >= 2:
+                failed = state.failed_labels()
+                good = [s for s in sources if f"tow_surface[{s.name}]" not in failed]
+                if "domain" in failed or not good:
+                    raise RunFailed("geometry failed for every tow or for the domain; nothing to mesh", {})
+                if failed:
+                    subset = [r for r in geometry_requests(wf, loaded.base_dir, good) if r.label == "neighbours"]
+                    state.execute(state.plan(subset), get)
+                _estimate_guard(wf, store_obj, plan1)
+                neighbours: NeighbourGraph = decode(*store_obj.read(*state.located["neighbours"]))
+                requests = model_requests(wf, neighbours)
+                if failed:  # a partial model is never assembled: keep the per-tow chains only
+                    requests = [r for r in requests if r.tow is not None]
+                    status = "partial"
+                plan2 = state.plan(requests)
+                state.execute(plan2, get)
+                if state.failed_labels():
+                    status = "partial"
+                elif "export" in state.located:
+                    outputs = _write_outputs(store_obj, state.located["export"], out_dir)
+    except RunFailed as exc:
+        status = "failed"
+        record = _finish(state, start, outputs, out_dir, status)
+        raise RunFailed(str(exc), record) from None
+    except BaseException:
+        _finish(state, start, outputs, out_dir, "failed")
+        raise
+    if status == "partial" and not going:
+        status = "failed"
+    return _finish(state, start, outputs, out_dir, status)
+
+
+def _finish(state: _Run, start: float, outputs: list[str], out_dir: Path, status: str) -> dict[str, Any]:
+    record = _record(state, time.perf_counter() - start, outputs, out_dir, status)
+    state.store.close_run(state.run_id, state.client_events)
+    if status == "ok":
+        state.store.write_ref(
+            state.loaded.workflow.name, [(stage, key, label) for label, (stage, key) in state.located.items()]
+        )
+        if outputs:
+            (out_dir / "run.json").write_text(json.dumps(record, indent=2, sort_keys=True) + "\n", encoding="utf-8")
+    return record
+
+
+def plan(
+    workflow: Workflow | str | os.PathLike[str],
+    *,
+    store: str | os.PathLike[str] | None = None,
+    overrides: Iterable[str] | None = None,
+) -> list[dict[str, Any]]:
+    """Dry run: every node with ``cached`` or ``to run`` and why; nothing is computed or written.
+
+    Phase 2 is listed when the neighbour graph is already in the store; otherwise one row says it is
+    planned once the geometry is loaded.
+    """
+    loaded = _load(workflow, overrides)
+    wf = loaded.workflow
+    store_obj = ArtifactStore(store or wf.runtime.store or DEFAULT_STORE)
+    previous = _previous(store_obj, wf.name)
+    sources = tow_sources(wf, loaded.base_dir)
+    plan1 = plan_nodes(geometry_requests(wf, loaded.base_dir, sources), store_obj, previous=previous)
+    rows = [_row(n.label, n.stage, n.key, n.cached, n.why) for n in plan1.nodes]
+    neighbours_node = plan1.by_label["neighbours"]
+    if neighbours_node.cached:
+        neighbours = decode(*store_obj.read(neighbours_node.stage, neighbours_node.key))
+        known = {n.label: (n.stage, n.key) for n in plan1.nodes}
+        plan2 = plan_nodes(model_requests(wf, neighbours), store_obj, known=known, previous=previous)
+        rows += [_row(n.label, n.stage, n.key, n.cached, n.why) for n in plan2.nodes]
+    else:
+        rows.append(_row("(tow chains, matrix, assembly, export)", "-", "", False, "planned after the geometry phase: the neighbour graph is not computed yet"))
+    return rows
+
+
+def _row(label: str, stage: str, key: str, cached: bool, why: str) -> dict[str, Any]:
+    return {"node": label, "stage": stage, "key": key, "status": "cached" if cached else "to run", "why": why}
+
+
+def sweep(
+    workflow: str | os.PathLike[str],
+    vary: Mapping[str, Sequence[str]],
+    *,
+    store: str | os.PathLike[str] | None = None,
+    out: str | os.PathLike[str] | None = None,
+    scheduler: str | None = None,
+    workers: int | None = None,
+    overrides: Iterable[str] | None = None,
+    progress: ProgressCallback | None = None,
+) -> list[dict[str, Any]]:
+    """Run every combination of ``vary`` (dotted key -> values); one output folder per variant.
+
+    Variants share the store, so upstream artifacts common to several variants are computed once.
+    """
+    import itertools
+
+    keys = list(vary)
+    records = []
+    base_overrides = list(overrides or [])
+    for combo in itertools.product(*(vary[k] for k in keys)):
+        sets = [f"{k}={v}" for k, v in zip(keys, combo, strict=True)]
+        loaded = _load(workflow, base_overrides + sets)
+        tag = "_".join(f"{k.rsplit('.', 1)[-1]}-{v}" for k, v in zip(keys, combo, strict=True))
+        folder = Path(out) if out is not None else Path("out") / loaded.workflow.name
+        record = run(
+            workflow, store=store, out=folder / tag, scheduler=scheduler,
+            workers=workers, overrides=base_overrides + sets, progress=progress,
+        )
+        record["variant"] = dict(zip(keys, combo, strict=True))
+        records.append(record)
+    return records

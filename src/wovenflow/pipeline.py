@@ -1,0 +1,175 @@
+"""The wiring: which stage feeds which, per tow or global, and which config slice each reads.
+
+Two phases. Phase 1 loads the geometry (one node per tow, the domain, the neighbour graph). Phase 2 is
+planned once the neighbour graph is known, since it decides which other tows a tow's de-penetration and
+touch nodes read::
+
+    tow_surface[t] ─► surface_depenetrate[t] ─► tow_profiles[t] ─► tow_mesh[t] ─► mesh_depenetrate[t] ─► touch[t]
+          (domain, neighbours)   (+ neighbours' surfaces)                         (+ neighbours' meshes)  (+ neighbours')
+    all mesh_depenetrate + domain ─► matrix ─► assembly (+ all touch) ─► export
+
+Each node reads only its slice of the workflow, so changing ``matrix.edge_length`` reruns matrix,
+assembly and export; changing ``tows.perimeter_seeds`` reruns ``tow_mesh`` and below; changing one tow's
+file reruns that tow's chain and its neighbours' contact nodes.
+"""
+
+from __future__ import annotations
+
+import fnmatch
+from pathlib import Path
+from typing import Any
+
+from wovenflow.config.models import Workflow
+from wovenflow.data.neighbours import NeighbourGraph
+from wovenflow.geometry.sources import TowSource, plan_tow_sources
+from wovenflow.graphspec import NodeRequest, StageSpec
+
+__all__ = ["STAGES", "STAGE_ORDER", "geometry_requests", "model_requests", "tow_sources"]
+
+_T = "wovenflow.pipeline_tasks"
+
+STAGES: dict[str, StageSpec] = {
+    s.name: s
+    for s in [
+        StageSpec("domain", 1, ("wovenflow.geometry", "wovenflow.data"), ("trimesh", "manifold3d", "numpy"), f"{_T}:run_domain", per_tow=False),
+        StageSpec("tow_surface", 1, ("wovenflow.geometry", "wovenflow.data"), ("trimesh", "manifold3d", "numpy"), f"{_T}:run_tow_surface"),
+        StageSpec("neighbours", 1, ("wovenflow.geometry", "wovenflow.data"), ("numpy",), f"{_T}:run_neighbours", per_tow=False),
+        StageSpec("surface_depenetrate", 1, ("wovenflow.contact", "wovenflow.data", "wovenflow.engines"), ("trimesh", "libigl", "numpy"), f"{_T}:run_surface_depenetrate"),
+        StageSpec("tow_profiles", 1, ("wovenflow.tows", "wovenflow.data"), ("trimesh", "numpy", "scipy"), f"{_T}:run_tow_profiles"),
+        StageSpec("tow_mesh", 1, ("wovenflow.tows", "wovenflow.data"), ("trimesh", "numpy", "scipy"), f"{_T}:run_tow_mesh"),
+        StageSpec("mesh_depenetrate", 1, ("wovenflow.contact", "wovenflow.data", "wovenflow.engines"), ("trimesh", "libigl", "numpy"), f"{_T}:run_mesh_depenetrate"),
+        StageSpec("touch", 1, ("wovenflow.contact", "wovenflow.data", "wovenflow.engines"), ("trimesh", "libigl", "numpy"), f"{_T}:run_touch"),
+        StageSpec("matrix", 1, ("wovenflow.matrix", "wovenflow.data", "wovenflow.engines"), ("pytetwild", "manifold3d", "libigl", "trimesh", "numpy"), f"{_T}:run_matrix", per_tow=False),
+        StageSpec("assembly", 1, ("wovenflow.assembly", "wovenflow.data"), ("numpy",), f"{_T}:run_assembly", per_tow=False),
+        StageSpec("export", 1, ("wovenflow.export", "wovenflow.data"), ("numpy", "meshio", "matplotlib"), f"{_T}:run_export", per_tow=False),
+    ]
+}
+
+#: Display order of the stages.
+STAGE_ORDER = tuple(STAGES)
+
+
+def tow_sources(workflow: Workflow, base_dir: Path) -> list[TowSource]:
+    """The tows of a workflow (cheap: globs resolved, generator specs computed, nothing meshed)."""
+    return plan_tow_sources(workflow.geometry.model_dump(mode="json"), base_dir, workflow.units)
+
+
+def _major_axis_for(name: str, patterns: dict[str, list[float]]) -> list[float] | None:
+    for pattern, axis in patterns.items():
+        if fnmatch.fnmatchcase(name, pattern):
+            return list(axis)
+    return None
+
+
+def _domain_request(workflow: Workflow, base_dir: Path) -> NodeRequest:
+    geometry = workflow.geometry.model_dump(mode="json")
+    params: dict[str, Any] = {"source": geometry["source"], "units": workflow.units}
+    files: dict[str, str] = {}
+    domain = geometry["domain"]
+    if isinstance(domain, str):
+        files["domain"] = str((base_dir / domain).resolve())
+        params["domain"] = "file"
+    else:
+        params["domain"] = domain
+    if geometry["source"] == "generator":
+        generator = dict(geometry["generator"])
+        generator.pop("moves", None)
+        params["generator"] = generator
+    if geometry["source"] == "texgen":
+        files["texgen"] = str((base_dir / geometry["file"]).resolve())
+    return NodeRequest(STAGES["domain"], "domain", params, {}, files)
+
+
+def geometry_requests(workflow: Workflow, base_dir: Path, sources: list[TowSource]) -> list[NodeRequest]:
+    """Phase 1: the domain, one ``tow_surface`` node per tow, the neighbour graph."""
+    geometry = workflow.geometry
+    requests = [_domain_request(workflow, base_dir)]
+    for source in sources:
+        params = {
+            "name": source.name,
+            "role": source.role,
+            "kind": source.kind,
+            "spec": source.spec,
+            "repair": geometry.repair,
+            "clip_to_domain": geometry.clip_to_domain,
+            "major_axis": _major_axis_for(source.name, {k: list(v) for k, v in geometry.major_axes.items()}),
+            "units": workflow.units,
+        }
+        files = {"tow": source.path} if source.path else {}
+        requests.append(
+            NodeRequest(STAGES["tow_surface"], f"tow_surface[{source.name}]", params, {"domain": ("domain",)}, files, source.name)
+        )
+    requests.append(
+        NodeRequest(
+            STAGES["neighbours"],
+            "neighbours",
+            {"grow": workflow.contact.critical_distance + workflow.contact.min_gap},
+            {"tows": tuple(f"tow_surface[{s.name}]" for s in sources)},
+        )
+    )
+    return requests
+
+
+def model_requests(workflow: Workflow, neighbours: NeighbourGraph) -> list[NodeRequest]:
+    """Phase 2: per-tow chains, then matrix, assembly and export."""
+    contact = workflow.contact.model_dump(mode="json")
+    moving = {k: contact[k] for k in ("penetration_tolerance", "min_gap", "max_iterations", "max_displacement", "move_direction")}
+    touching = {k: contact[k] for k in ("critical_distance", "touching_roles")}
+    tows = workflow.tows.model_dump(mode="json")
+    profile_params = {k: tows[k] for k in ("fiber_element_size", "centerline_iterations", "centerline_tolerance")}
+    mesh_params = {k: tows[k] for k in ("perimeter_seeds", "through_thickness", "section_mesh")}
+    requests: list[NodeRequest] = []
+    for name in neighbours.names:
+        near = neighbours.neighbours_of(name)
+        surface = f"tow_surface[{name}]"
+        if workflow.contact.depenetrate_surfaces:
+            requests.append(
+                NodeRequest(
+                    STAGES["surface_depenetrate"], f"surface_depenetrate[{name}]", moving,
+                    {"tow": (surface,), "neighbours": tuple(f"tow_surface[{n}]" for n in near)}, tow=name,
+                )
+            )
+            surface = f"surface_depenetrate[{name}]"
+        requests.append(NodeRequest(STAGES["tow_profiles"], f"tow_profiles[{name}]", profile_params, {"surface": (surface,)}, tow=name))
+        requests.append(
+            NodeRequest(
+                STAGES["tow_mesh"], f"tow_mesh[{name}]", mesh_params,
+                {"surface": (surface,), "profiles": (f"tow_profiles[{name}]",)}, tow=name,
+            )
+        )
+        requests.append(
+            NodeRequest(
+                STAGES["mesh_depenetrate"], f"mesh_depenetrate[{name}]", moving,
+                {"mesh": (f"tow_mesh[{name}]",), "neighbours": tuple(f"tow_mesh[{n}]" for n in near)}, tow=name,
+            )
+        )
+        requests.append(
+            NodeRequest(
+                STAGES["touch"], f"touch[{name}]", touching,
+                {"mesh": (f"mesh_depenetrate[{name}]",), "neighbours": tuple(f"mesh_depenetrate[{n}]" for n in near)},
+                tow=name,
+            )
+        )
+    final_meshes = tuple(f"mesh_depenetrate[{n}]" for n in neighbours.names)
+    requests.append(
+        NodeRequest(STAGES["matrix"], "matrix", workflow.matrix.model_dump(mode="json"), {"tows": final_meshes, "domain": ("domain",)})
+    )
+    assembly_params = {
+        "materials": workflow.materials.model_dump(mode="json"),
+        "assembly": workflow.assembly.model_dump(mode="json"),
+        "analysis": workflow.analysis.model_dump(mode="json"),
+    }
+    requests.append(
+        NodeRequest(
+            STAGES["assembly"], "assembly", assembly_params,
+            {"tows": final_meshes, "touches": tuple(f"touch[{n}]" for n in neighbours.names), "matrix": ("matrix",), "domain": ("domain",)},
+        )
+    )
+    requests.append(
+        NodeRequest(
+            STAGES["export"], "export",
+            {"export": workflow.export.model_dump(mode="json"), **assembly_params},
+            {"model": ("assembly",)},
+        )
+    )
+    return requests

@@ -1,0 +1,111 @@
+"""Adapters run in the workers: unpack a node's inputs and call the stage function.
+
+Each ``run_<stage>(inputs, params, context)`` receives ``inputs`` (input name -> list of decoded
+artifacts), ``params`` (the node's config slice) and ``context`` (``scratch_dir``, ``files``, ``label``,
+``tow``) and returns a registered container. Stage modules are imported lazily so a worker only loads
+what it runs.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from wovenflow.data import FileBundle
+
+Inputs = Mapping[str, list[Any]]
+Context = Mapping[str, Any]
+
+
+def run_domain(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Load or generate the domain surface."""
+    from wovenflow.geometry.sources import load_domain
+
+    geometry = dict(params)
+    files = context["files"]
+    if "domain" in files:
+        geometry["domain"] = files["domain"]
+    if "texgen" in files:
+        geometry["file"] = files["texgen"]
+    return load_domain(geometry, Path(files.get("domain", files.get("texgen", "."))).parent)
+
+
+def run_tow_surface(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Load, repair and clip one tow surface."""
+    from wovenflow.geometry.sources import TowSource, load_tow_surface
+
+    source = TowSource(
+        name=params["name"], role=params["role"], kind=params["kind"], path=context["files"].get("tow"),
+        spec=dict(params["spec"]),
+    )
+    axes = {params["name"]: params["major_axis"]} if params.get("major_axis") else {}
+    geometry = {
+        "repair": params["repair"], "clip_to_domain": params["clip_to_domain"], "major_axes": axes,
+        "units": params["units"],
+    }
+    return load_tow_surface(source, inputs["domain"][0], geometry)
+
+
+def run_neighbours(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Neighbour graph of the tow surfaces."""
+    from wovenflow.geometry.neighbours import neighbour_graph
+
+    return neighbour_graph(inputs["tows"], float(params["grow"]))
+
+
+def run_surface_depenetrate(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Remove overlaps of one input surface with its neighbours."""
+    from wovenflow.contact.surfaces import depenetrate_surface
+
+    return depenetrate_surface(inputs["tow"][0], inputs["neighbours"], params)
+
+
+def run_tow_profiles(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Centerline, profiles and material frames of one tow."""
+    from wovenflow.tows.profiles import tow_profiles
+
+    return tow_profiles(inputs["surface"][0], params)
+
+
+def run_tow_mesh(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Swept hexahedral mesh of one tow."""
+    from wovenflow.tows.sweep import sweep_tow
+
+    return sweep_tow(inputs["surface"][0], inputs["profiles"][0], params)
+
+
+def run_mesh_depenetrate(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Remove interpenetration of one swept tow with its neighbours."""
+    from wovenflow.contact.meshes import depenetrate_mesh
+
+    return depenetrate_mesh(inputs["mesh"][0], inputs["neighbours"], params)
+
+
+def run_touch(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Classify one tow's skin faces: touching a neighbour or facing the matrix."""
+    from wovenflow.contact.touch import detect_touch
+
+    return detect_touch(inputs["mesh"][0], inputs["neighbours"], params)
+
+
+def run_matrix(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Matrix tetrahedral mesh around all tows."""
+    from wovenflow.matrix.build import matrix_mesh
+
+    return matrix_mesh(inputs["tows"], inputs["domain"][0], params, Path(context["scratch_dir"]))
+
+
+def run_assembly(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Cohesive layers, ties, materials and steps."""
+    from wovenflow.assembly.model import assemble
+
+    return assemble(inputs["tows"], inputs["touches"], inputs["matrix"][0], inputs["domain"][0], params)
+
+
+def run_export(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Decks, views and report files, as one bundle."""
+    from wovenflow.export.files import export_files
+
+    files = export_files(inputs["model"][0], params)
+    return FileBundle.from_files(files, {"files": sorted(files)})

@@ -1,0 +1,195 @@
+"""Plan a run: key every node, prune what the store already holds, say why the rest must run.
+
+Keys are computed on the client before anything runs; the dask key name *is* the store key.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from wovenflow.graphspec import NodeRequest
+from wovenflow.runtime.keys import engine_versions, file_digest, node_key, source_digest
+from wovenflow.runtime.store import ArtifactStore
+
+__all__ = ["Plan", "PlannedNode", "plan_nodes"]
+
+
+@dataclass(frozen=True)
+class PlannedNode:
+    """A keyed node: what to run, where its inputs are, and whether it is cached."""
+
+    label: str
+    stage: str
+    key: str
+    func: str
+    tow: str | None
+    params: Mapping[str, Any]
+    inputs: dict[str, list[tuple[str, str]]]
+    versions: dict[str, str]
+    file_digests: dict[str, str]
+    file_paths: dict[str, str]
+    cached: bool
+    why: str
+
+    def task_payload(self) -> dict[str, Any]:
+        """Small, picklable description handed to the worker."""
+        return {
+            "label": self.label,
+            "stage": self.stage,
+            "key": self.key,
+            "func": self.func,
+            "tow": self.tow,
+            "params": dict(self.params),
+            "files": dict(self.file_paths),
+            "inputs": {name: [list(e) for e in entries] for name, entries in self.inputs.items()},
+            "manifest": {
+                "params": dict(self.params),
+                "inputs": {
+                    **{name: [k for _, k in entries] for name, entries in self.inputs.items()},
+                    **{f"file:{name}": [d] for name, d in self.file_digests.items()},
+                },
+                "versions": dict(self.versions),
+            },
+        }
+
+
+@dataclass
+class Plan:
+    """Every node of a phase in dependency order."""
+
+    nodes: list[PlannedNode] = field(default_factory=list)
+
+    @property
+    def by_label(self) -> dict[str, PlannedNode]:
+        """Nodes by label."""
+        return {n.label: n for n in self.nodes}
+
+    @property
+    def to_run(self) -> list[PlannedNode]:
+        """Nodes whose artifact is not in the store."""
+        return [n for n in self.nodes if not n.cached]
+
+    def counts(self) -> dict[str, dict[str, int]]:
+        """Per stage: ``{"cached": c, "to_run": r}``."""
+        out: dict[str, dict[str, int]] = {}
+        for n in self.nodes:
+            slot = out.setdefault(n.stage, {"cached": 0, "to_run": 0})
+            slot["cached" if n.cached else "to_run"] += 1
+        return out
+
+
+def _topological(requests: Sequence[NodeRequest], known: Mapping[str, Any]) -> list[NodeRequest]:
+    by_label = {r.label: r for r in requests}
+    if len(by_label) != len(requests):
+        raise ValueError("node labels must be unique")
+    order: list[NodeRequest] = []
+    state: dict[str, int] = {}
+
+    def visit(label: str) -> None:
+        mark = state.get(label)
+        if mark == 2:
+            return
+        if mark == 1:
+            raise ValueError(f"cycle through node {label}")
+        state[label] = 1
+        for deps in by_label[label].inputs.values():
+            for dep in deps:
+                if dep in by_label:
+                    visit(dep)
+                elif dep not in known:
+                    raise ValueError(f"node {label} reads {dep}, which is neither planned nor known")
+        state[label] = 2
+        order.append(by_label[label])
+
+    for r in requests:
+        visit(r.label)
+    return order
+
+
+def _why(store: ArtifactStore, node: PlannedNode, previous: Mapping[str, tuple[str, str]]) -> str:
+    before = previous.get(node.label)
+    if before is None:
+        return "new node"
+    stage, key = before
+    if not store.has(stage, key):
+        return "not in store (never computed, deleted or quarantined)"
+    try:
+        old = store.manifest(stage, key)
+    except Exception:
+        return "previous artifact unreadable"
+    reasons = []
+    old_params = old.get("params", {})
+    changed = sorted(
+        k for k in set(old_params) | set(node.params) if old_params.get(k) != node.params.get(k)
+    )
+    if changed:
+        reasons.append("params changed: " + ", ".join(changed))
+    payload = node.task_payload()["manifest"]
+    old_inputs = old.get("inputs", {})
+    changed_inputs = sorted(k for k in set(old_inputs) | set(payload["inputs"]) if old_inputs.get(k) != payload["inputs"].get(k))
+    if changed_inputs:
+        reasons.append("inputs changed: " + ", ".join(changed_inputs))
+    if old.get("versions") != node.versions:
+        reasons.append("stage code or engine version changed")
+    return "; ".join(reasons) or "key recipe changed"
+
+
+def plan_nodes(
+    requests: Sequence[NodeRequest],
+    store: ArtifactStore,
+    known: Mapping[str, tuple[str, str]] | None = None,
+    previous: Mapping[str, tuple[str, str]] | None = None,
+) -> Plan:
+    """Key and classify nodes.
+
+    Parameters
+    ----------
+    requests : the nodes of this phase (any order).
+    store : where cached artifacts are looked up.
+    known : label -> (stage, key) of nodes planned in earlier phases that these may read.
+    previous : label -> (stage, key) of the last run of this workflow, to explain misses.
+    """
+    known = dict(known or {})
+    previous = previous or {}
+    located: dict[str, tuple[str, str]] = dict(known)
+    plan = Plan()
+    for request in _topological(requests, known):
+        spec = request.stage
+        versions = {
+            "stage_version": str(spec.version),
+            "source": source_digest(tuple(spec.sources)),
+            **engine_versions(spec.engines),
+        }
+        inputs = {name: [located[label] for label in labels] for name, labels in request.inputs.items()}
+        files = {name: file_digest(path) for name, path in request.files.items()}
+        key = node_key(
+            stage=spec.name,
+            version=spec.version,
+            source=versions["source"],
+            engines={k: v for k, v in versions.items() if k not in ("stage_version", "source")},
+            params=request.params,
+            inputs={name: [k for _, k in entries] for name, entries in inputs.items()},
+            files=files,
+        )
+        cached = store.has(spec.name, key)
+        node = PlannedNode(
+            label=request.label,
+            stage=spec.name,
+            key=key,
+            func=spec.func,
+            tow=request.tow,
+            params=request.params,
+            inputs=inputs,
+            versions=versions,
+            file_digests=files,
+            file_paths={name: str(path) for name, path in request.files.items()},
+            cached=cached,
+            why="in store",
+        )
+        if not cached:
+            node = PlannedNode(**{**node.__dict__, "why": _why(store, node, previous)})
+        located[request.label] = (spec.name, key)
+        plan.nodes.append(node)
+    return plan

@@ -1,0 +1,82 @@
+"""Run a planned phase on a dask scheduler: sync, threads, processes, distributed or tcp://host:port.
+
+The graph is a plain dask graph of ``Task``/``TaskRef`` (no ``delayed``), one task per node still to run;
+the dask key is the store key. pytetwild and manifold3d hold the GIL, so ``processes`` (one thread per
+worker) is the default and distributed clusters start one thread per worker process.
+"""
+
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator, Mapping
+from typing import Any
+
+import dask
+from dask._task_spec import Task, TaskRef
+
+from wovenflow.runtime.execute import execute_node
+from wovenflow.runtime.graph import Plan
+from wovenflow.runtime.store import ArtifactStore
+
+__all__ = ["SCHEDULERS", "build_graph", "open_scheduler", "run_plan"]
+
+SCHEDULERS = ("sync", "threads", "processes", "distributed")
+
+
+def build_graph(plan: Plan, store: ArtifactStore, run_id: str, options: Mapping[str, Any]) -> dict[str, Task]:
+    """The dask graph of the nodes of ``plan`` that are not cached (keys are store keys)."""
+    graph: dict[str, Task] = {}
+    pending = {n.key for n in plan.to_run}
+    for node in plan.to_run:
+        if node.key in graph:
+            continue  # the same recipe requested twice (e.g. by two sweep variants): run once
+        deps = sorted({k for entries in node.inputs.values() for _, k in entries if k in pending})
+        graph[node.key] = Task(
+            node.key, execute_node, store.root, run_id, node.task_payload(), dict(options), *[TaskRef(d) for d in deps]
+        )
+    return graph
+
+
+@contextlib.contextmanager
+def open_scheduler(scheduler: str, workers: int) -> Iterator[Any]:
+    """Yield a ``get(graph, keys)`` callable for the named scheduler; closes clusters on exit."""
+    if scheduler == "sync":
+        yield lambda graph, keys: dask.get(graph, keys)
+    elif scheduler == "threads":
+        import dask.threaded
+
+        yield lambda graph, keys: dask.threaded.get(graph, keys, num_workers=workers)
+    elif scheduler == "processes":
+        import dask.multiprocessing
+
+        yield lambda graph, keys: dask.multiprocessing.get(graph, keys, num_workers=workers)
+    elif scheduler == "distributed" or scheduler.startswith("tcp://"):
+        from distributed import Client, LocalCluster
+
+        if scheduler == "distributed":
+            cluster = LocalCluster(
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
+                silence_logs=40,
+            )
+            client = Client(cluster)
+        else:
+            cluster = None
+            client = Client(scheduler, timeout="30s")
+        try:
+            yield lambda graph, keys: client.get(graph, keys)
+        finally:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+    else:
+        raise ValueError(f"unknown scheduler {scheduler!r}: use one of {', '.join(SCHEDULERS)} or tcp://host:port")
+
+
+def run_plan(plan: Plan, store: ArtifactStore, run_id: str, get: Any, options: Mapping[str, Any]) -> dict[str, Any]:
+    """Execute the uncached nodes of ``plan``; return ``{key: result}`` (a key, or a failure marker)."""
+    graph = build_graph(plan, store, run_id, options)
+    if not graph:
+        return {}
+    keys = list(graph)
+    results = get(graph, keys)
+    return dict(zip(keys, results, strict=True))
