@@ -28,11 +28,10 @@ from wovenflow.runtime.graph import Plan, plan_nodes
 from wovenflow.runtime.keys import canonical_json, digest_bytes
 from wovenflow.runtime.progress import ProgressPoller
 from wovenflow.runtime.schedulers import open_scheduler, run_plan
-from wovenflow.runtime.store import ArtifactStore
+from wovenflow.runtime.store import DEFAULT_STORE, ArtifactStore
 
 __all__ = ["DEFAULT_STORE", "RunFailed", "plan", "run", "sweep"]
 
-DEFAULT_STORE = os.path.join(".wovenflow", "store")
 
 ProgressCallback = Callable[[dict[str, dict[str, int]]], None]
 
@@ -75,7 +74,7 @@ def _previous(store: ArtifactStore, name: str) -> dict[str, tuple[str, str]]:
 
 
 def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
 def _estimate_guard(workflow: Workflow, store: ArtifactStore, plan1: Plan) -> None:
@@ -86,7 +85,7 @@ def _estimate_guard(workflow: Workflow, store: ArtifactStore, plan1: Plan) -> No
     for node in plan1.nodes:
         if node.stage != "tow_surface" or not store.has(node.stage, node.key):
             continue
-        arrays, attrs = store.read(node.stage, node.key)
+        arrays, _attrs = store.read(node.stage, node.key)
         vertices = arrays["vertices"]
         axis = np.asarray(arrays["major_axis"], dtype=float)
         extent = float(np.ptp(vertices @ axis)) if len(vertices) else 0.0
@@ -107,7 +106,7 @@ class _Run:
         self.loaded, self.store = loaded, store
         self.scheduler, self.workers, self.keep_going = scheduler, workers, keep_going
         self.progress = progress
-        self.run_id = _dt.datetime.now(_dt.timezone.utc).strftime("%Y%m%dT%H%M%S") + "-" + uuid.uuid4().hex[:8]
+        self.run_id = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%S") + "-" + uuid.uuid4().hex[:8]
         self.previous = _previous(store, loaded.workflow.name)
         self.located: dict[str, tuple[str, str]] = {}
         self.plans: list[Plan] = []
@@ -229,6 +228,7 @@ def run(
     ------
     RunFailed
         When a node fails (without ``keep_going``); its ``record`` is the run record.
+
     """
     start = time.perf_counter()
     loaded = _load(workflow, overrides)

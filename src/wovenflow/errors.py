@@ -52,6 +52,7 @@ class InputError(WovenflowError, ValueError):
         Where the problem is; any may be ``None``.
     what : str
         What is wrong, in words a user understands.
+
     """
 
     def __init__(

@@ -5,8 +5,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from wovenflow.api import DEFAULT_STORE
-from wovenflow.runtime.store import ArtifactStore
+from wovenflow.runtime.store import DEFAULT_STORE, ArtifactStore
 
 
 def run(args: argparse.Namespace) -> int:

@@ -9,7 +9,7 @@ import sys
 from pathlib import Path
 from typing import Any
 
-from wovenflow import __version__, api
+from wovenflow import __version__
 from wovenflow.cli.display import LiveProgress, print_table, stderr
 from wovenflow.errors import InputError
 
@@ -35,6 +35,8 @@ def _print_record(record: dict[str, Any], as_json: bool, quiet: bool) -> None:
 
 def cmd_run(args: argparse.Namespace) -> int:
     """``wovenflow run``."""
+    from wovenflow import api
+
     with LiveProgress(enabled=not args.quiet and sys.stderr.isatty()) as live:
         record = api.run(
             args.workflow, store=args.store, out=args.out, scheduler=args.scheduler, workers=args.workers,
@@ -46,6 +48,8 @@ def cmd_run(args: argparse.Namespace) -> int:
 
 def cmd_plan(args: argparse.Namespace) -> int:
     """``wovenflow plan``."""
+    from wovenflow import api
+
     rows = api.plan(args.workflow, store=args.store, overrides=args.overrides)
     if args.json:
         print(json.dumps(rows))
@@ -70,6 +74,8 @@ def _parse_vary(items: list[str]) -> dict[str, list[str]]:
 
 def cmd_sweep(args: argparse.Namespace) -> int:
     """``wovenflow sweep``."""
+    from wovenflow import api
+
     with LiveProgress(enabled=not args.quiet and sys.stderr.isatty()) as live:
         records = api.sweep(
             args.workflow, _parse_vary(args.vary), store=args.store, out=args.out, scheduler=args.scheduler,

@@ -193,9 +193,9 @@ class CohesiveMaterial(_Frozen):
 class MaterialsConfig(_Frozen):
     """Materials of the tows, the matrix and the interfaces."""
 
-    tow: TowMaterial = Field(default_factory=TowMaterial)
-    matrix: MatrixMaterial = Field(default_factory=MatrixMaterial)
-    cohesive: CohesiveMaterial = Field(default_factory=CohesiveMaterial)
+    tow: TowMaterial = TowMaterial()
+    matrix: MatrixMaterial = MatrixMaterial()
+    cohesive: CohesiveMaterial = CohesiveMaterial()
     tow_fiber_volume_fraction: float = Field(0.8, gt=0.0, le=1.0, description="Fiber fraction inside the tows")
 
 
@@ -245,11 +245,11 @@ class Workflow(_Frozen):
     name: str = Field(pattern=r"^[A-Za-z0-9_.-]+$", description="Run name; outputs go to out/<name>/")
     units: Literal["mm", "m", "in"] = Field("mm", description="Length unit of every length in the workflow and inputs")
     geometry: GeometryConfig
-    tows: TowsConfig = Field(default_factory=TowsConfig)
-    contact: ContactConfig = Field(default_factory=ContactConfig)
-    matrix: MatrixConfig = Field(default_factory=MatrixConfig)
-    materials: MaterialsConfig = Field(default_factory=MaterialsConfig)
-    assembly: AssemblyConfig = Field(default_factory=AssemblyConfig)
-    analysis: AnalysisConfig = Field(default_factory=AnalysisConfig)
-    export: ExportConfig = Field(default_factory=ExportConfig)
-    runtime: RuntimeConfig = Field(default_factory=RuntimeConfig)
+    tows: TowsConfig = TowsConfig()
+    contact: ContactConfig = ContactConfig()
+    matrix: MatrixConfig = MatrixConfig()
+    materials: MaterialsConfig = MaterialsConfig()
+    assembly: AssemblyConfig = AssemblyConfig()
+    analysis: AnalysisConfig = AnalysisConfig()
+    export: ExportConfig = ExportConfig()
+    runtime: RuntimeConfig = RuntimeConfig()

@@ -37,6 +37,7 @@ class TowSurface:
         Where it came from (a file path, ``generator:plain_weave``), for error messages.
     report : dict
         JSON-able record of what loading did (repairs, clipping, volume); free-form per stage.
+
     """
 
     name: str
@@ -87,6 +88,7 @@ class DomainSurface:
     box : (2, 3) float64 or (0, 3)
         ``[min, max]`` when the domain is an axis-aligned box, else empty.
     source : str
+
     """
 
     vertices: np.ndarray

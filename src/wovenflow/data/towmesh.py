@@ -45,6 +45,7 @@ class TowMesh:
     report : dict
         Quality record (counts, scaled Jacobian min/mean, aspect ratio, volumes, skin distance, axis
         angle) and what later stages did (de-penetration moves ...).
+
     """
 
     name: str

@@ -150,6 +150,7 @@ def plan_nodes(
     store : where cached artifacts are looked up.
     known : label -> (stage, key) of nodes planned in earlier phases that these may read.
     previous : label -> (stage, key) of the last run of this workflow, to explain misses.
+
     """
     known = dict(known or {})
     previous = previous or {}

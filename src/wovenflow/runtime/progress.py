@@ -8,7 +8,7 @@ rendering is the front's job.
 from __future__ import annotations
 
 import threading
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Mapping, Sequence
 from typing import Any
 
 from wovenflow.runtime.graph import Plan
@@ -19,7 +19,7 @@ __all__ = ["ProgressPoller", "snapshot"]
 Snapshot = dict[str, dict[str, int]]
 
 
-def snapshot(plan: Plan, events: list[Mapping[str, Any]]) -> Snapshot:
+def snapshot(plan: Plan, events: Sequence[Mapping[str, Any]]) -> Snapshot:
     """Per-stage counts from the plan and the events recorded so far."""
     table: Snapshot = {}
     for node in plan.nodes:

@@ -11,8 +11,10 @@ import contextlib
 from collections.abc import Iterator, Mapping
 from typing import Any
 
-import dask
 from dask._task_spec import Task, TaskRef
+from dask.local import get_sync
+from dask.multiprocessing import get as multiprocessing_get
+from dask.threaded import get as threaded_get
 
 from wovenflow.runtime.execute import execute_node
 from wovenflow.runtime.graph import Plan
@@ -41,15 +43,11 @@ def build_graph(plan: Plan, store: ArtifactStore, run_id: str, options: Mapping[
 def open_scheduler(scheduler: str, workers: int) -> Iterator[Any]:
     """Yield a ``get(graph, keys)`` callable for the named scheduler; closes clusters on exit."""
     if scheduler == "sync":
-        yield lambda graph, keys: dask.get(graph, keys)
+        yield lambda graph, keys: get_sync(graph, keys)
     elif scheduler == "threads":
-        import dask.threaded
-
-        yield lambda graph, keys: dask.threaded.get(graph, keys, num_workers=workers)
+        yield lambda graph, keys: threaded_get(graph, keys, num_workers=workers)
     elif scheduler == "processes":
-        import dask.multiprocessing
-
-        yield lambda graph, keys: dask.multiprocessing.get(graph, keys, num_workers=workers)
+        yield lambda graph, keys: multiprocessing_get(graph, keys, num_workers=workers)
     elif scheduler == "distributed" or scheduler.startswith("tcp://"):
         from distributed import Client, LocalCluster
 

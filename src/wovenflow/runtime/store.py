@@ -38,7 +38,10 @@ from zarr.codecs import BloscCodec
 from wovenflow.errors import StoreError
 from wovenflow.runtime.keys import array_digest, canonical_json, digest_bytes
 
-__all__ = ["MANIFEST_SCHEMA_VERSION", "ArtifactStore", "CommitResult"]
+__all__ = ["DEFAULT_STORE", "MANIFEST_SCHEMA_VERSION", "ArtifactStore", "CommitResult"]
+
+#: Store used when neither the command line nor the workflow names one.
+DEFAULT_STORE = os.path.join(".wovenflow", "store")
 
 MANIFEST_SCHEMA_VERSION = 1
 _MANIFEST = "wovenflow_manifest"
@@ -60,7 +63,15 @@ def _chunks(array: np.ndarray) -> tuple[int, ...]:
 
 
 def _now() -> str:
-    return _dt.datetime.now(_dt.timezone.utc).isoformat(timespec="milliseconds")
+    return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
+
+
+def _contents(group: Any) -> tuple[dict[str, Any], dict[str, Any], dict[str, np.ndarray]]:
+    """``(manifest, attrs, arrays)`` of an opened artifact group."""
+    manifest = dict(group.attrs[_MANIFEST])
+    attrs = dict(group.attrs[_ATTRS])
+    arrays = {name: np.asarray(group[name][...]) for name in manifest["outputs"]}
+    return manifest, attrs, arrays
 
 
 class CommitResult(str):
@@ -74,6 +85,7 @@ class ArtifactStore:
     ----------
     root : str or Path
         A local folder (created if missing) or an fsspec URL such as ``memory://wf``.
+
     """
 
     def __init__(self, root: str | os.PathLike[str]) -> None:
@@ -143,7 +155,7 @@ class ArtifactStore:
 
     def manifest(self, stage: str, key: str) -> dict[str, Any]:
         """The manifest of a committed entry."""
-        group = self._open(stage, key)
+        group: Any = self._open(stage, key)
         return dict(group.attrs[_MANIFEST])
 
     def _open(self, stage: str, key: str) -> zarr.Group:
@@ -163,10 +175,7 @@ class ArtifactStore:
         recomputes it instead of reading garbage.
         """
         try:
-            group = self._open(stage, key)
-            manifest = dict(group.attrs[_MANIFEST])
-            attrs = dict(group.attrs[_ATTRS])
-            arrays = {name: np.asarray(group[name][...]) for name in manifest["outputs"]}
+            manifest, attrs, arrays = _contents(self._open(stage, key))
         except StoreError:
             raise
         except Exception as exc:
@@ -195,10 +204,7 @@ class ArtifactStore:
     def verify(self, stage: str, key: str) -> list[str]:
         """Problems found in an entry (empty list when it is sound); never modifies the store."""
         try:
-            group = self._open(stage, key)
-            manifest = dict(group.attrs[_MANIFEST])
-            attrs = dict(group.attrs[_ATTRS])
-            arrays = {name: np.asarray(group[name][...]) for name in manifest["outputs"]}
+            manifest, attrs, arrays = _contents(self._open(stage, key))
         except Exception as exc:
             return [f"unreadable: {exc}"]
         problems = self._check(manifest, arrays, attrs)

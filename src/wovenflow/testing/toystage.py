@@ -1,0 +1,51 @@
+"""A tiny real stage for testing the runtime without meshing: points scaled and summed.
+
+``run_points(inputs, params, context)`` makes ``params["n"]`` points scaled by ``params["scale"]``
+(optionally sleeping ``params["sleep"]`` seconds, or failing when ``params["fail"]``) plus the sum of
+its upstream point sets, returned as a :class:`~wovenflow.data.NeighbourGraph`-free container.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from wovenflow.data.arrays import frozen
+from wovenflow.data.payload import register
+from wovenflow.errors import GeometryError
+from wovenflow.graphspec import StageSpec
+
+__all__ = ["TOY_STAGE", "PointSet", "run_points"]
+
+
+@register
+@dataclass(frozen=True)
+class PointSet:
+    """(n, 3) float64 points with a label."""
+
+    label: str
+    points: np.ndarray
+    report: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "points", frozen(self.points, np.float64, (None, 3), "points"))
+
+
+def run_points(inputs: Mapping[str, list[Any]], params: Mapping[str, Any], context: Mapping[str, Any]) -> PointSet:
+    """Deterministic toy computation with optional delay and failure."""
+    if params.get("sleep"):
+        time.sleep(float(params["sleep"]))
+    if params.get("fail"):
+        raise GeometryError("asked to fail", tow=context.get("tow"))
+    n = int(params["n"])
+    points = np.arange(3 * n, dtype=np.float64).reshape(n, 3) * float(params["scale"])
+    for upstream in inputs.get("up", []):
+        points = points + upstream.points[: n].sum(axis=0)
+    return PointSet(str(context.get("label", "")), points, {"n": n})
+
+
+TOY_STAGE = StageSpec("toy", 1, ("wovenflow.testing.toystage",), ("numpy",), "wovenflow.testing.toystage:run_points")
