@@ -1,0 +1,111 @@
+"""Tie constraints: one per patch, explicit slave node sets, element-face master surfaces.
+
+Two variants are built:
+
+* cohesive deck (Abaqus/CompDam): slave = the outer cohesive nodes of a patch; master = the matrix cavity
+  faces (tow/matrix) or the partner tow's continuum skin faces that face this tow (tow/tow). Every tow has
+  its own layer, so a touching pair gives two ties.
+* cohesive-free deck (CalculiX): the tow skin is tied directly to the cavity or to the partner's skin,
+  one tie per touching pair, the side with the shorter mean edge as slave; a node already slave in an
+  earlier tie is dropped from later ones so that no node is slave twice.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from wovenflow.assembly.skins import TowSkin
+from wovenflow.data import MatrixMesh
+from wovenflow.data.elements import TET4_FACES, TET10_EDGES
+
+__all__ = ["Tie", "ccx_ties", "cohesive_master", "mean_edge"]
+
+#: (tow, partner, slave nodes, master elements, master faces, slave_is_tow)
+Tie = tuple[int, int, np.ndarray, np.ndarray, np.ndarray, int]
+
+#: Midside nodes (columns 4-9) on each C3D10 face, in the order of TET4_FACES.
+TET10_FACE_MIDS = np.array(
+    [[4 + e for e, pair in enumerate(TET10_EDGES.tolist()) if set(pair) <= set(face)] for face in TET4_FACES.tolist()],
+    dtype=np.int64,
+)
+
+
+def mean_edge(points: np.ndarray, polygons: Sequence[np.ndarray]) -> float:
+    """Mean edge length of polygons given as (m, k) node-id arrays over ``points`` (n, 3)."""
+    total, count = 0.0, 0
+    for poly in polygons:
+        if not len(poly):
+            continue
+        p = points[poly]
+        lengths = np.linalg.norm(np.roll(p, -1, axis=1) - p, axis=2)
+        total += float(lengths.sum())
+        count += lengths.size
+    return total / count if count else 0.0
+
+
+def _cavity_polys(matrix: MatrixMesh, node_offset: int, tow: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """Cavity of ``tow``: ``(elements, faces, corner triangles (k, 3), all 6 face nodes (k, 6))`` in global ids."""
+    elements, faces = matrix.cavity(tow)
+    tets = matrix.tets[elements] + node_offset
+    corners = np.take_along_axis(tets, TET4_FACES[faces], axis=1)
+    mids = np.take_along_axis(tets, TET10_FACE_MIDS[faces], axis=1)
+    return elements, faces, corners, np.concatenate([corners, mids], axis=1)
+
+
+def cohesive_master(skins: Sequence[TowSkin], tow: int, partner: int, matrix: MatrixMesh,
+                    names: Sequence[str]) -> tuple[np.ndarray, np.ndarray, bool]:
+    """Master surface ``(elements, faces, exact)`` of the patch of ``tow`` facing ``partner``.
+
+    ``exact`` is False when the partner does not list ``tow`` among its touching tows and its whole
+    non-boundary skin is used instead (the solver then finds the near faces).
+    """
+    if partner < 0:
+        elements, faces = matrix.cavity(names[tow])
+        return elements.astype(np.int64), faces.astype(np.int64), True
+    other = skins[partner]
+    rows = other.rows_facing(tow)
+    exact = len(rows) > 0
+    if not exact:
+        rows = np.flatnonzero(~other.on_boundary)
+    return other.element[rows], other.face[rows], exact
+
+
+def ccx_ties(skins: Sequence[TowSkin], matrix: MatrixMesh, names: Sequence[str], points: np.ndarray) -> list[Tie]:
+    """Ties of the cohesive-free deck (tow/tow pairs first, then tow/matrix), each node slave once."""
+    raw: list[Tie] = []
+    for skin in skins:
+        for partner in sorted({int(p) for p in skin.partner[~skin.on_boundary] if p > skin.tow}):
+            rows_a = skin.rows_facing(partner)
+            rows_b = skins[partner].rows_facing(skin.tow)
+            qa, ta, _, _ = skin.polygons(rows_a)
+            if not len(rows_b):
+                rows_b = np.flatnonzero(~skins[partner].on_boundary)
+            qb, tb, _, _ = skins[partner].polygons(rows_b)
+            if mean_edge(points, [qa, ta]) <= mean_edge(points, [qb, tb]):
+                raw.append((skin.tow, partner, skin.face_nodes(rows_a), skins[partner].element[rows_b],
+                            skins[partner].face[rows_b], 1))
+            else:
+                raw.append((skin.tow, partner, skins[partner].face_nodes(rows_b), skin.element[rows_a],
+                            skin.face[rows_a], 0))
+    for skin in skins:
+        rows = skin.rows_facing(-1)
+        if not len(rows):
+            continue
+        q, t, _, _ = skin.polygons(rows)
+        elements, faces, corners, all_nodes = _cavity_polys(matrix, 0, names[skin.tow])
+        if not len(elements):
+            continue
+        if mean_edge(points, [q, t]) <= mean_edge(points, [corners]):
+            raw.append((skin.tow, -1, skin.face_nodes(rows), elements, faces, 1))
+        else:
+            raw.append((skin.tow, -1, np.unique(all_nodes), skin.element[rows], skin.face[rows], 0))
+    used: set[int] = set()
+    ties: list[Tie] = []
+    for tow, partner, slaves, elements, faces, slave_is_tow in raw:
+        fresh = slaves[~np.isin(slaves, np.fromiter(used, dtype=np.int64, count=len(used)))]
+        used.update(fresh.tolist())
+        if len(fresh):
+            ties.append((tow, partner, fresh, elements, faces, slave_is_tow))
+    return ties

@@ -1,0 +1,94 @@
+"""``model_ccx.inp``: the flat linear-elastic CalculiX 2.20 check deck.
+
+No cohesive layer: tows are tied directly to the matrix cavity and to touching tows (finer side slave, every
+node slave once, no boundary condition on a slave). Tows are full-integration C3D8 (C3D8R came out 1.6 %
+softer in CalculiX), engineering constants with per-element orientations; the matrix is linear elastic
+C3D10. One ``*Static`` step with the deck's boundary conditions and the summed reaction force of the
+loaded face, slaves included (``*NODE PRINT, TOTALS=ONLY``) and the total strain energy (``*EL PRINT, TOTALS=ONLY``, ELSE).
+
+SPOOLES (the default direct solver) needs gigabytes past ~70,000 hexahedra, so bigger decks use
+``SOLVER=ITERATIVE CHOLESKY`` (see DESIGN.md section 7).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from wovenflow.data.model import PART_COHESIVE, AssembledModel
+from wovenflow.export.abaqus import node_ids, safe_name, write_nodes, write_set, write_surface
+from wovenflow.export.common import boundary_cards, boundary_sets, orientation_cards, solid_elements, tow_set
+from wovenflow.export.explicit import tow_thickness
+from wovenflow.export.materials import engineering_constants
+
+__all__ = ["SPOOLES_MAX_NODES", "ccx_deck", "ccx_solver", "loaded_face"]
+
+#: Above this many nodes the iterative solver is used.
+SPOOLES_MAX_NODES = 40_000
+
+
+def ccx_solver(model: AssembledModel, analysis: Mapping[str, Any]) -> str:
+    """``SPOOLES`` or ``ITERATIVE CHOLESKY`` (``analysis.ccx_solver`` overrides when given)."""
+    chosen = analysis.get("ccx_solver")
+    if chosen:
+        return str(chosen).upper()
+    n = int(np.count_nonzero(model.node_part != PART_COHESIVE))
+    return "SPOOLES" if n <= SPOOLES_MAX_NODES else "ITERATIVE CHOLESKY"
+
+
+def loaded_face(model: AssembledModel) -> np.ndarray:
+    """Every solid node on the loaded face, tie slaves included.
+
+    CalculiX reports at a tie master node only the force of the elements attached to it, not what the
+    tie carries over from its slaves, so the summed reaction must include the (unconstrained) slave nodes.
+    """
+    load = model.settings["load"]
+    box = np.asarray(load["box"])
+    axis = int(load["axis"])
+    plane = box[1, axis] if load["loaded_side"][1] == "+" else box[0, axis]
+    hit = (np.abs(model.nodes[:, axis] - plane) <= float(load["tolerance"])) & (model.node_part != PART_COHESIVE)
+    return np.flatnonzero(hit)
+
+
+def ccx_deck(model: AssembledModel, materials: Mapping[str, Any], analysis: Mapping[str, Any]) -> str:
+    """The complete ``model_ccx.inp`` text."""
+    load = model.settings["load"]
+    displacement = float(analysis["ccx_strain"]) * float(load["length"])
+    solid_nodes = np.flatnonzero(model.node_part != PART_COHESIVE)
+    solids, _ = solid_elements(model, "C3D8")
+    e = engineering_constants(materials["tow"])
+    matrix = materials["matrix"]
+    tol = 0.25 * tow_thickness(model)
+    ties = []
+    for k, (tow, partner, slaves, elements, faces) in enumerate(model.ties(ccx=True)):
+        name = safe_name(f"{k + 1}", "TIE_")
+        ties.append(write_set("*Nset", name + "_SLAVE", node_ids(slaves)))
+        ties.append(f"*Surface, type=NODE, name={name}_S\n{name}_SLAVE\n")
+        ties.append(write_surface(name + "_M", elements, faces))
+        label = f"{model.tow_names[tow]} / {'matrix' if partner < 0 else model.tow_names[partner]}"
+        ties.append(f"** tie {k + 1}: {label}\n*Tie, name={name}, adjust=NO, position tolerance={tol:.6g}\n{name}_S, {name}_M\n")
+    deck = [
+        "*Heading\nwovenflow linear-elastic check (CalculiX 2.20): no cohesive layer, tows tied directly\n",
+        write_nodes(solid_nodes, model.nodes[solid_nodes]),
+        solids,
+        write_set("*Elset", "EALL", np.arange(1, model.block_offsets["coh8"] + 1)),
+        boundary_sets(model, ccx=True),
+        write_set("*Nset", "LOADED_FACE", node_ids(loaded_face(model))),
+        orientation_cards(model, abaqus=False),
+        "*Material, name=MAT_TOW\n*Elastic, type=ENGINEERING CONSTANTS\n"
+        + ", ".join(f"{v:.8g}" for v in e[:8]) + f"\n{e[8]:.8g}, 0.\n",
+        f"*Material, name=MAT_MATRIX\n*Elastic\n{float(matrix['E']):.8g}, {float(matrix['nu']):.8g}\n",
+        "".join(f"*Solid Section, elset={tow_set(model, t)}, material=MAT_TOW, orientation=ORI_TOWS\n"
+                for t in range(len(model.tow_names))),
+        "*Solid Section, elset=MATRIX, material=MAT_MATRIX\n",
+        "".join(ties),
+        f"*Step\n*Static, solver={ccx_solver(model, analysis)}\n",
+        boundary_cards(model, displacement, None),
+        "*Node Print, nset=LOADED_FACE, totals=ONLY\nRF\n",
+        "*El Print, elset=EALL, totals=ONLY\nELSE\n",
+        "*Node File\nU\n",
+        "*End Step\n",
+    ]
+    return "".join(deck)

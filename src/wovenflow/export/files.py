@@ -1,0 +1,73 @@
+"""Stage ``export`` (global): an :class:`AssembledModel` -> the output files as bytes.
+
+``export_files(model, params)`` returns ``{"model.inp", "model_ccx.inp", "model.vtu", "summary.json"}``
+and, with ``assembly.write_props_files``, one CompDam ``.props`` file per CompDam material. The physics
+(materials, analysis) come from ``params`` when it holds those sections, else from the settings the model
+was assembled with, so the deck always matches the model.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Mapping
+from typing import Any
+
+from wovenflow.data.model import AssembledModel
+from wovenflow.export.ccx import ccx_deck, ccx_solver
+from wovenflow.export.explicit import abaqus_deck, tow_thickness
+from wovenflow.export.materials import (
+    cohesive_properties,
+    compdam_cohesive_constants,
+    compdam_tow_constants,
+    props_file,
+)
+from wovenflow.export.measures import bounds
+from wovenflow.export.verify import summary_table
+from wovenflow.export.vtu import vtu_bytes
+
+__all__ = ["export_files"]
+
+
+def export_files(model: AssembledModel, params: Mapping[str, Any]) -> dict[str, bytes]:
+    """Write the decks, the VTU view and ``summary.json`` (counts, Voigt/Reuss, timings) as bytes.
+
+    Reads ``params["export"]`` (``abaqus``, ``calculix``, ``vtu`` switches, default on), ``params["materials"]``, ``params["analysis"]`` (``strain``, ``ccx_strain``, ``duration``,
+    ``target_increment``, ``outputs``, optional ``ccx_solver``) and ``params["assembly"]["write_props_files"]``,
+    each falling back to ``model.settings``.
+    """
+    start = time.perf_counter()
+    materials = params.get("materials") or model.settings["materials"]
+    analysis = params.get("analysis") or model.settings["analysis"]
+    assembly = params.get("assembly") or model.settings["assembly"]
+    timings: dict[str, float] = {}
+
+    def timed(name: str, text: str | bytes) -> bytes:
+        timings[name] = round(time.perf_counter() - start - sum(timings.values()), 3)
+        return text.encode() if isinstance(text, str) else text
+
+    wanted = {"abaqus": True, "calculix": True, "vtu": True, **dict(params.get("export") or {})}
+    files: dict[str, bytes] = {}
+    if wanted["abaqus"]:
+        files["model.inp"] = timed("model.inp", abaqus_deck(model, materials, analysis))
+    if wanted["calculix"]:
+        files["model_ccx.inp"] = timed("model_ccx.inp", ccx_deck(model, materials, analysis))
+    if wanted["vtu"]:
+        files["model.vtu"] = timed("model.vtu", vtu_bytes(model))
+    if assembly.get("write_props_files"):
+        files["MAT_TOW.props"] = props_file(compdam_tow_constants(materials["tow"], tow_thickness(model)))
+        if str(materials["cohesive"]["law"]).lower() == "compdam":
+            for name, tow_tow in (("MAT_COH_TOW_MATRIX", False), ("MAT_COH_TOW_TOW", True)):
+                files[f"{name}.props"] = props_file(compdam_cohesive_constants(cohesive_properties(materials, tow_tow), 1.0))
+    load = model.settings["load"]
+    check = {
+        **bounds(model, materials), "direction": load["direction"], "strain": float(analysis["ccx_strain"]),
+        "length": load["length"], "area": load["area"], "solver": ccx_solver(model, analysis),
+        "constraint": load["constraint"],
+    }
+    summary = {
+        "counts": summary_table(model), "verification": check, "assembly_report": model.report,
+        "tows": list(model.tow_names), "export_seconds": timings,
+    }
+    files["summary.json"] = json.dumps(summary, indent=2, sort_keys=True).encode()
+    return files
