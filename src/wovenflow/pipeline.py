@@ -113,8 +113,8 @@ def geometry_requests(workflow: Workflow, base_dir: Path, sources: list[TowSourc
 def model_requests(workflow: Workflow, neighbours: NeighbourGraph) -> list[NodeRequest]:
     """Phase 2: per-tow chains, then matrix, assembly and export."""
     contact = workflow.contact.model_dump(mode="json")
-    moving = {k: contact[k] for k in ("penetration_tolerance", "min_gap", "max_iterations", "max_displacement", "move_direction")}
-    touching = {k: contact[k] for k in ("critical_distance", "touching_roles")}
+    contact.pop("depenetrate_surfaces")  # wiring only: whether the surface node exists
+    moving = touching = contact
     tows = workflow.tows.model_dump(mode="json")
     profile_params = {k: tows[k] for k in ("fiber_element_size", "centerline_iterations", "centerline_tolerance")}
     mesh_params = {k: tows[k] for k in ("perimeter_seeds", "through_thickness", "section_mesh")}
