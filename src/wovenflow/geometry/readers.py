@@ -1,0 +1,66 @@
+"""Readers of triangle surface files (STL, PLY, OBJ, OFF) into plain arrays.
+
+Every failure (missing file, empty file, bytes that are not a mesh, NaN coordinates, non-triangle
+faces that cannot be split) becomes an :class:`~wovenflow.errors.InputError` naming the file.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from wovenflow.errors import InputError
+
+__all__ = ["SURFACE_SUFFIXES", "read_surface_file"]
+
+#: File suffixes read as surface meshes (lower case).
+SURFACE_SUFFIXES = (".stl", ".ply", ".obj", ".off")
+
+
+def read_surface_file(path: Path, tow: str | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Read one triangle surface.
+
+    Parameters
+    ----------
+    path : Path
+        A ``.stl``, ``.ply``, ``.obj`` or ``.off`` file.
+    tow : str or None
+        Tow name for error messages.
+
+    Returns
+    -------
+    vertices : (n, 3) float64
+        Finite coordinates, as in the file (not merged: STL repeats each vertex per triangle).
+    faces : (m, 3) int64
+        Triangles as in the file (polygons split into fans by trimesh).
+
+    """
+    path = Path(path)
+    suffix = path.suffix.lower()
+    if suffix not in SURFACE_SUFFIXES:
+        raise InputError(f"unsupported surface format {suffix!r} (use one of {', '.join(SURFACE_SUFFIXES)})",
+                         file=path, tow=tow)
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise InputError(f"cannot read the file ({exc.strerror})", file=path, tow=tow) from exc
+    if size == 0:
+        raise InputError("the file is empty", file=path, tow=tow)
+    import trimesh
+
+    try:
+        loaded = trimesh.load(str(path), file_type=suffix[1:], process=False, force="mesh")
+        vertices = np.asarray(loaded.vertices, dtype=np.float64).reshape(-1, 3)
+        faces = np.asarray(loaded.faces, dtype=np.int64).reshape(-1, 3)
+    except Exception as exc:  # trimesh raises many types on garbage bytes
+        raise InputError(f"not a readable {suffix[1:].upper()} mesh ({type(exc).__name__}: {exc})",
+                         file=path, tow=tow) from exc
+    if len(faces) == 0 or len(vertices) == 0:
+        raise InputError("the file holds no triangles", file=path, tow=tow)
+    if faces.min() < 0 or faces.max() >= len(vertices):
+        raise InputError("triangle vertex index out of range", file=path, tow=tow)
+    bad = ~np.isfinite(vertices).all(axis=1)
+    if bad.any():
+        raise InputError(f"{int(bad.sum())} vertices have NaN or infinite coordinates", file=path, tow=tow)
+    return vertices, faces

@@ -1,0 +1,212 @@
+"""Tow sources: plan them cheaply on the client, then load each one into a ``TowSurface``.
+
+``plan_tow_sources`` resolves globs, roles and generator specs without building any mesh; the
+pipeline keys one task per source. ``load_tow_surface`` reads or builds the surface and finishes it
+(:func:`wovenflow.geometry.finish.finish_tow`). ``load_domain`` reads the domain surface.
+
+Geometry config keys read (a plain mapping): ``source``, ``tows``, ``domain``, ``roles``,
+``major_axes``, ``repair``, ``clip_to_domain``, ``file``, ``generator`` (``kind``, ``preset``,
+``params``, ``tessellate``, ``moves``, ``resolution``, ``path_points``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from wovenflow.data.surfaces import DomainSurface, TowSurface
+from wovenflow.errors import InputError
+from wovenflow.geometry.finish import close_surface, finish_tow, role_of
+from wovenflow.geometry.generators import build_from_spec, generator_domain, generator_specs
+from wovenflow.geometry.readers import read_surface_file
+from wovenflow.geometry.sections import read_sections_file, sections_to_surface
+from wovenflow.geometry.tube import signed_volume
+
+__all__ = ["SOURCES", "TowSource", "load_domain", "load_tow_surface", "plan_tow_sources"]
+
+#: Values of ``geometry.source``.
+SOURCES = ("surfaces", "sections", "texgen", "generator")
+
+
+@dataclass(frozen=True)
+class TowSource:
+    """Where one tow comes from (cheap to make; goes into the tow's cache key).
+
+    Attributes
+    ----------
+    name : str
+        Unique tow name (file stem, generated name, TexGen yarn name).
+    role : str
+        One of :data:`wovenflow.data.surfaces.ROLES`.
+    kind : str
+        ``"file"`` (surface mesh), ``"sections"``, ``"spec"`` (built-in generator) or ``"texgen"``.
+    path : str or None
+        Absolute path of the input file (file, sections, texgen), else ``None``.
+    spec : dict
+        JSON-able generator spec of this tow (kind ``"spec"``), ``{"yarn": i}`` for TexGen,
+        ``{"units": "mm"}`` (the workflow unit the file must match) for sections, ``{}`` for files.
+
+    """
+
+    name: str
+    role: str
+    kind: str
+    path: str | None
+    spec: dict[str, Any] = field(default_factory=dict)
+
+
+def _source(geometry: Mapping[str, Any]) -> str:
+    source = geometry.get("source")
+    if source not in SOURCES:
+        raise InputError(f"unknown geometry source {source!r} (use one of {', '.join(SOURCES)})", field="geometry.source")
+    return str(source)
+
+
+def _glob(geometry: Mapping[str, Any], base_dir: Path) -> list[Path]:
+    pattern = geometry.get("tows")
+    if not isinstance(pattern, str) or not pattern:
+        raise InputError("a glob of tow files is needed, e.g. tows: 'tows/*.stl'", field="geometry.tows")
+    base = Path(base_dir).resolve()
+    if Path(pattern).is_absolute():
+        anchor, rel = Path(Path(pattern).anchor), str(Path(pattern).relative_to(Path(pattern).anchor))
+    else:
+        anchor, rel = base, pattern
+    files = sorted(p.resolve() for p in anchor.glob(rel) if p.is_file())
+    if not files:
+        raise InputError(f"the glob {pattern!r} matches no file in {base}", field="geometry.tows")
+    return files
+
+
+def _unique(sources: list[TowSource]) -> list[TowSource]:
+    seen: dict[str, TowSource] = {}
+    for s in sources:
+        if s.name in seen:
+            raise InputError(f"two tows are called {s.name!r} ({seen[s.name].path} and {s.path})", tow=s.name,
+                             field="geometry.tows")
+        seen[s.name] = s
+    return [seen[k] for k in sorted(seen)]
+
+
+def plan_tow_sources(geometry: Mapping[str, Any], base_dir: Path, units: str) -> list[TowSource]:
+    """List the tows of a workflow without building any mesh, sorted by name.
+
+    Parameters
+    ----------
+    geometry : mapping
+        The workflow's ``geometry`` section (see the module docstring for the keys).
+    base_dir : Path
+        Folder of the workflow file; globs and file names are relative to it.
+    units : str
+        The workflow's length unit (section files that declare another unit are rejected at load).
+
+    Raises
+    ------
+    InputError
+        Unknown source, glob matching nothing (names the glob and ``base_dir``), duplicate tow names,
+        unknown roles, bad generator parameters (names the field).
+
+    """
+    source = _source(geometry)
+    rules = geometry.get("roles") or {}
+    if source in ("surfaces", "sections"):
+        # sections files are checked against the workflow unit when read (the plan opens no file)
+        kind, spec = ("file", {}) if source == "surfaces" else ("sections", {"units": str(units)})
+        return _unique([TowSource(p.stem, role_of(p.stem, rules, "tow"), kind, str(p), dict(spec))
+                        for p in _glob(geometry, base_dir)])
+    if source == "generator":
+        return _unique([TowSource(s["name"], role_of(s["name"], rules, s["role"]), "spec", None, s)
+                        for s in generator_specs(geometry)])
+    from wovenflow.geometry.texgen import plan_texgen
+
+    path = _texgen_file(geometry, base_dir)
+    return _unique([TowSource(name, role_of(name, rules, role), "texgen", str(path), {"yarn": index})
+                    for index, name, role in plan_texgen(path)])
+
+
+def _texgen_file(geometry: Mapping[str, Any], base_dir: Path) -> Path:
+    name = geometry.get("file")
+    if not isinstance(name, str) or not name:
+        raise InputError("source 'texgen' needs file: <model>.tg3", field="geometry.file")
+    path = (Path(base_dir) / name).resolve()
+    if not path.is_file():
+        raise InputError(f"the TexGen model {name!r} does not exist in {Path(base_dir).resolve()}", file=path,
+                         field="geometry.file")
+    return path
+
+
+def load_domain(geometry: Mapping[str, Any], base_dir: Path) -> DomainSurface:
+    """Read or make the closed, outward domain surface.
+
+    ``geometry["domain"]`` is ``None`` (the generator's or TexGen's own domain), ``{"box": [lo, hi]}``
+    or a surface file name relative to ``base_dir``. Raises :class:`InputError` naming the file for an
+    unreadable or open domain surface.
+    """
+    spec = geometry.get("domain")
+    source = _source(geometry)
+    if spec is None:
+        if source == "generator":
+            box = generator_domain(geometry)
+            return DomainSurface.from_box(box[0], box[1], source=f"generator:{geometry['generator']['kind']}")
+        if source == "texgen":
+            from wovenflow.geometry.texgen import texgen_domain
+
+            return texgen_domain(_texgen_file(geometry, base_dir))
+        raise InputError(f"source {source!r} needs a domain: a surface file or {{box: [[x0, y0, z0], [x1, y1, z1]]}}",
+                         field="geometry.domain")
+    if isinstance(spec, Mapping):
+        box = spec.get("box")
+        try:
+            arr = np.asarray(box, dtype=np.float64)
+            if arr.shape != (2, 3) or not np.isfinite(arr).all():
+                raise ValueError("box must be [[x0, y0, z0], [x1, y1, z1]]")
+            return DomainSurface.from_box(arr[0], arr[1], source="box")
+        except (TypeError, ValueError) as exc:
+            raise InputError(str(exc), field="geometry.domain.box") from exc
+    path = (Path(base_dir) / str(spec)).resolve()
+    vertices, faces = read_surface_file(path)
+    report: dict[str, Any] = {}
+    try:
+        vertices, faces = close_surface(vertices, faces, None, bool(geometry.get("repair", True)), report)
+    except ValueError as exc:
+        raise InputError(f"the domain surface must be closed: {exc}", file=path) from exc
+    if signed_volume(vertices, faces) <= 0:
+        raise InputError("the domain surface encloses no volume", file=path)
+    return DomainSurface(vertices, faces, source=str(path))
+
+
+def load_tow_surface(source: TowSource, domain: DomainSurface, geometry: Mapping[str, Any]) -> TowSurface:
+    """Read or build one tow, repair it, clip it to the domain and orient it outward.
+
+    Raises :class:`InputError` naming the file and the tow for anything that cannot be repaired:
+    empty or non-mesh files, NaN/inf coordinates, surfaces open beyond repair, a tow entirely outside
+    the domain, sections with fewer than 3 points, mixed units.
+    """
+    report: dict[str, Any] = {"source_kind": source.kind}
+    nominal = None
+    if source.kind == "file":
+        vertices, faces = read_surface_file(Path(str(source.path)), tow=source.name)
+        label = str(source.path)
+    elif source.kind == "sections":
+        sections = read_sections_file(Path(str(source.path)), str(source.spec.get("units", "mm")), tow=source.name)
+        try:
+            vertices, faces = sections_to_surface(sections, report)
+        except ValueError as exc:
+            raise InputError(str(exc), file=source.path, tow=source.name) from exc
+        label = str(source.path)
+    elif source.kind == "spec":
+        vertices, faces = build_from_spec(source.spec)
+        label = f"generator:{source.spec.get('generator', '')}"
+        nominal = np.asarray(source.spec["axis"], dtype=np.float64) if "axis" in source.spec else None
+    elif source.kind == "texgen":
+        from wovenflow.geometry.texgen import texgen_yarn_surface
+
+        vertices, faces = texgen_yarn_surface(Path(str(source.path)), int(source.spec["yarn"]), source.name)
+        label = f"texgen:{source.path}"
+    else:
+        raise InputError(f"unknown tow source kind {source.kind!r}", tow=source.name)
+    return finish_tow(source.name, source.role, vertices, faces, domain, geometry, label, report, file=source.path,
+                      nominal_axis=nominal)
