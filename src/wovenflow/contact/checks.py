@@ -1,0 +1,53 @@
+"""Independent end-state checks: how deep a tow's nodes sit inside others, and shared volume."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from wovenflow.data.surfaces import TowSurface
+from wovenflow.data.towmesh import TowMesh
+from wovenflow.engines import manifold
+from wovenflow.engines.winding import point_mesh_distances, winding_numbers
+
+__all__ = ["closed_skin", "max_penetration", "overlap_volume"]
+
+
+def closed_skin(tow: TowMesh | TowSurface) -> tuple[np.ndarray, np.ndarray]:
+    """The tow's closed outward triangle surface with only the points it uses: ``(points, triangles)``."""
+    if isinstance(tow, TowSurface):
+        triangles, points = np.asarray(tow.faces), np.asarray(tow.vertices)
+    else:
+        triangles, _ = tow.skin_triangles()
+        points = np.asarray(tow.nodes)
+    used, local = np.unique(triangles, return_inverse=True)
+    return points[used], local.reshape(-1, 3).astype(np.int64)
+
+
+def max_penetration(mesh: TowMesh, others: Sequence[TowMesh]) -> float:
+    """Largest depth (length) of any node of ``mesh`` inside any of ``others`` (0.0 when none is inside).
+
+    Inside means a winding number above 1/2 against the other's skin; the depth is the distance to it.
+    """
+    deepest = 0.0
+    nodes = np.asarray(mesh.nodes)
+    for other in others:
+        points, triangles = closed_skin(other)
+        lo, hi = points.min(axis=0), points.max(axis=0)
+        near = np.flatnonzero(np.all((nodes >= lo) & (nodes <= hi), axis=1))
+        if len(near) == 0:
+            continue
+        inside = near[winding_numbers(points, triangles, nodes[near]) > 0.5]
+        if len(inside):
+            distance, _, _ = point_mesh_distances(points, triangles, nodes[inside])
+            deepest = max(deepest, float(distance.max()))
+    return deepest
+
+
+def overlap_volume(a: TowMesh | TowSurface, b: TowMesh | TowSurface) -> float:
+    """Volume (length^3) shared by two tows: manifold3d intersection of their closed skins.
+
+    Exactly 0.0 when the skins are disjoint or only touch.
+    """
+    return float(manifold.overlap_volume(closed_skin(a), closed_skin(b)))

@@ -1,0 +1,76 @@
+"""Exact crossing test between the edges of one triangle skin and the triangles of another.
+
+Two triangle surfaces share volume only if an edge of one crosses a triangle of the other (or they
+touch); sample points alone miss two skew diagonals crossing between samples. Candidate pairs come from
+a k-d tree on triangle centroids, the test itself is a vectorised Moller-Trumbore.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+__all__ = ["crossing_edges"]
+
+
+def crossing_edges(
+    points: np.ndarray, edges: np.ndarray, other: np.ndarray, other_triangles: np.ndarray, eps: float = 1e-12
+) -> tuple[np.ndarray, np.ndarray]:
+    """Edges of one skin that cross triangles of another.
+
+    Parameters
+    ----------
+    points : (v, 3) float64
+    edges : (e, 2) int64
+        Edges of the first skin (into ``points``).
+    other : (w, 3) float64
+    other_triangles : (t, 3) int64
+    eps : float
+        Relative tolerance on the barycentric and segment parameters (touching counts as crossing).
+
+    Returns
+    -------
+    edge_ids : (k,) int64
+    triangle_ids : (k,) int64
+        The crossing pairs (sorted by edge, then triangle).
+
+    """
+    empty = (np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64))
+    if len(edges) == 0 or len(other_triangles) == 0:
+        return empty
+    tri = other[other_triangles]
+    centroid = tri.mean(axis=1)
+    tri_radius = float(np.linalg.norm(tri - centroid[:, None, :], axis=2).max())
+    a = points[edges[:, 0]]
+    b = points[edges[:, 1]]
+    mid = 0.5 * (a + b)
+    half = 0.5 * np.linalg.norm(b - a, axis=1)
+    lo, hi = other.min(axis=0), other.max(axis=0)
+    reach = half[:, None]
+    near = np.flatnonzero(np.all((mid + reach >= lo) & (mid - reach <= hi), axis=1))
+    if len(near) == 0:
+        return empty
+    tree = cKDTree(centroid)
+    lists = tree.query_ball_point(mid[near], half[near] + tri_radius)
+    counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
+    if counts.sum() == 0:
+        return empty
+    e_ids = np.repeat(near, counts)
+    t_ids = np.fromiter((i for x in lists for i in x), dtype=np.int64, count=int(counts.sum()))
+    origin = a[e_ids]
+    direction = b[e_ids] - origin
+    v0, v1, v2 = tri[t_ids, 0], tri[t_ids, 1], tri[t_ids, 2]
+    e1 = v1 - v0
+    e2 = v2 - v0
+    pvec = np.cross(direction, e2)
+    det = np.einsum("ij,ij->i", e1, pvec)
+    ok = np.abs(det) > 1e-300
+    inv = np.where(ok, 1.0 / np.where(ok, det, 1.0), 0.0)
+    tvec = origin - v0
+    u = np.einsum("ij,ij->i", tvec, pvec) * inv
+    qvec = np.cross(tvec, e1)
+    v = np.einsum("ij,ij->i", direction, qvec) * inv
+    s = np.einsum("ij,ij->i", e2, qvec) * inv
+    hit = ok & (u >= -eps) & (v >= -eps) & (u + v <= 1.0 + eps) & (s >= -eps) & (s <= 1.0 + eps)
+    order = np.lexsort((t_ids[hit], e_ids[hit]))
+    return e_ids[hit][order], t_ids[hit][order]

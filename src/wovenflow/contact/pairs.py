@@ -1,0 +1,202 @@
+"""The symmetric de-penetration of one pair of tows, computed the same way by both tows' tasks.
+
+Rule (what makes per-tow tasks give an interpenetration-free whole): the overlap of tows X and Y is
+split between them. Both tasks solve the *pair* problem from the same inputs (X's and Y's skins before
+either moved), in a canonical order (by name), so both get bit-identical displacements for both tows and
+each keeps its own part. In each iteration every sample point of either skin (vertices, edge midpoints,
+triangle centroids) that lies inside the other skin, or closer to it than the target gap, asks its
+parent points to retreat along their move direction by half the missing separation (plus half the
+clearance); both sides move at once from the previous iterate. Two faces that face each other meet
+halfway, near the mid-surface of the overlap; a node that pokes into a face that cannot respond retreats
+all the way over the iterations. The loop ends when no sample is closer than the target gap (signed
+distance, negative inside), at ``max_iterations``, or when every wanted move is clamped by the limit.
+
+Across neighbours a tow takes, per point, the largest of its pair displacements (all along the same
+direction), which keeps every pair's separation.
+"""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+
+from wovenflow.contact.crossing import crossing_edges
+from wovenflow.contact.skin import Skin
+from wovenflow.engines.winding import point_mesh_distances, winding_numbers
+
+__all__ = ["PairResult", "boxes_overlap", "pair_displacements", "signed_distances"]
+
+
+@dataclass(frozen=True)
+class PairResult:
+    """Outcome of one pair solve: displacement magnitudes for both skins and a record."""
+
+    first: np.ndarray
+    second: np.ndarray
+    iterations: int
+    converged: bool
+    initial_depth: float
+    residual_depth: float
+
+
+def boxes_overlap(a: np.ndarray, b: np.ndarray, grow: float) -> bool:
+    """True when two (2, 3) boxes overlap after growing each by ``grow`` (length)."""
+    return bool(np.all(a[0] - grow <= b[1] + grow) and np.all(b[0] - grow <= a[1] + grow))
+
+
+def signed_distances(points: np.ndarray, vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(k,) signed distance of points to a closed outward skin: negative inside (winding > 1/2)."""
+    if len(points) == 0:
+        return np.zeros(0)
+    distance, _, _ = point_mesh_distances(vertices, triangles, points)
+    inside = winding_numbers(vertices, triangles, points) > 0.5
+    return np.where(inside, -distance, distance)
+
+
+def _shortfall(
+    points: np.ndarray,
+    parents: np.ndarray,
+    weights: np.ndarray,
+    other: np.ndarray,
+    other_triangles: np.ndarray,
+    reach: float,
+) -> np.ndarray:
+    """(s,) signed distance of each sample to the other skin (``+inf`` when out of reach)."""
+    samples = np.einsum("sk,skj->sj", weights, points[parents])
+    lo = other.min(axis=0) - reach
+    hi = other.max(axis=0) + reach
+    near = np.flatnonzero(np.all((samples >= lo) & (samples <= hi), axis=1))
+    sd = np.full(len(samples), np.inf)
+    if len(near):
+        sd[near] = signed_distances(samples[near], other, other_triangles)
+    return sd
+
+
+def _asks(
+    sd: np.ndarray, parents: np.ndarray, weights: np.ndarray, cuts: tuple[int, ...], v: int,
+    target: float, overshoot: float,
+) -> tuple[np.ndarray, int]:
+    """Retreat (v,) asked by the samples of the coarsest level short of ``target``, and that level."""
+    need = np.zeros(v)
+    for level, (a, b) in enumerate(itertools.pairwise(cuts)):
+        short = a + np.flatnonzero(sd[a:b] < target)
+        if len(short):
+            ask = 0.5 * (target - sd[short]) + overshoot
+            amount = np.where(weights[short] > 0.0, ask[:, None], 0.0)
+            np.maximum.at(need, parents[short].ravel(), amount.ravel())
+            return need, level
+    return need, len(cuts) - 1
+
+
+def _crossings(
+    cx: np.ndarray, ex: np.ndarray, tx: np.ndarray, cy: np.ndarray, ey: np.ndarray, ty: np.ndarray, bump: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """Retreat ``bump`` for every point of an edge or triangle involved in a crossing of the two skins."""
+    nx = np.zeros(len(cx))
+    ny = np.zeros(len(cy))
+    for (pe, e, po, t, ne, nt) in ((cx, ex, cy, ty, nx, ny), (cy, ey, cx, tx, ny, nx)):
+        edge_ids, tri_ids = crossing_edges(pe, e, po, t)
+        ne[e[edge_ids].ravel()] = bump
+        nt[t[tri_ids].ravel()] = bump
+    return nx, ny
+
+
+class _Limits:
+    """Displacement limits of a skin's points, computed when a point first has to move."""
+
+    def __init__(self, skin: Skin, other: Skin, reach: float) -> None:
+        self.skin = skin
+        self.values = np.full(len(skin.points), np.nan)
+        box = other.bounds
+        self.likely = np.all((skin.points >= box[0] - reach) & (skin.points <= box[1] + reach), axis=1)
+
+    def clamp(self, moves: np.ndarray) -> np.ndarray:
+        todo = np.flatnonzero((moves > 0) & np.isnan(self.values))
+        if len(todo):
+            # one batch for every point near the other tow (each value depends on its point only)
+            todo = np.union1d(todo, np.flatnonzero(self.likely & np.isnan(self.values)))
+            self.values[todo] = self.skin.limits(todo)
+        return np.where(moves > 0, np.minimum(moves, self.values), moves)
+
+
+def _solve(x: Skin, y: Skin, target: float, overshoot: float, max_iterations: int) -> PairResult:
+    px, wx, cuts_x, ex = x.parents, x.weights, x.cuts, x.edges
+    py, wy, cuts_y, ey = y.parents, y.weights, y.cuts, y.edges
+    reach = target + overshoot
+    lim_x, lim_y = _Limits(x, y, 4.0 * reach + 0.05 * float(np.ptp(y.points, axis=0).min())), _Limits(
+        y, x, 4.0 * reach + 0.05 * float(np.ptp(x.points, axis=0).min())
+    )
+    mx = np.zeros(len(x.points))
+    my = np.zeros(len(y.points))
+    initial = None
+    depth = 0.0
+    converged = False
+    iterations = 0
+    for iterations in range(1, max_iterations + 1):
+        cx = x.points + mx[:, None] * x.direction
+        cy = y.points + my[:, None] * y.direction
+        sdx = _shortfall(cx, px, wx, cy, y.triangles, reach)
+        sdy = _shortfall(cy, py, wy, cx, x.triangles, reach)
+        depth = float(max(0.0, -sdx[: cuts_x[1]].min(initial=0.0), -sdy[: cuts_y[1]].min(initial=0.0)))
+        initial = depth if initial is None else initial
+        # the coarsest sample level short of the target decides this iteration's moves (the same level
+        # on both sides), so the bulk moves with the points themselves and finer samples only fix what
+        # is left between them
+        nx, level_x = _asks(sdx, px, wx, cuts_x, len(cx), target, overshoot)
+        ny, level_y = _asks(sdy, py, wy, cuts_y, len(cy), target, overshoot)
+        level = min(level_x, level_y)
+        if level_x > level:
+            nx[:] = 0.0
+        if level_y > level:
+            ny[:] = 0.0
+        if level == 3:
+            # samples are clear; two skew edges may still cross between them
+            nx, ny = _crossings(cx, ex, x.triangles, cy, ey, y.triangles, 2.0 * overshoot)
+            if not (nx.any() or ny.any()):
+                converged = True
+                iterations -= 1
+                break
+        new_x = lim_x.clamp(mx + nx)
+        new_y = lim_y.clamp(my + ny)
+        if np.array_equal(new_x, mx) and np.array_equal(new_y, my):
+            break  # every wanted move is clamped
+        mx, my = new_x, new_y
+    return PairResult(mx, my, iterations, converged, float(initial or 0.0), depth)
+
+
+def pair_displacements(
+    own: Skin, other: Skin, target: float, overshoot: float, max_iterations: int
+) -> tuple[np.ndarray, np.ndarray, PairResult]:
+    """Displacement magnitudes of ``own``'s and ``other``'s points from splitting their overlap.
+
+    Parameters
+    ----------
+    own, other : Skin
+        The two tows' skins before either moved (their names must differ).
+    target : float
+        Separation the moved skins keep (``max(min_gap, clearance)``), length.
+    overshoot : float
+        Extra half-step added to every retreat so the loop ends (half the clearance), length.
+    max_iterations : int
+
+    Returns
+    -------
+    own_moves : (v_own,) float64
+    other_moves : (v_other,) float64
+        Magnitudes along each skin's ``direction``, at most its ``limit``.
+    result : PairResult
+        In canonical (name) order: ``first`` belongs to the smaller name.
+
+    The computation runs in the canonical order, so ``pair_displacements(a, b)`` and
+    ``pair_displacements(b, a)`` give identical numbers.
+
+    """
+    if own.name == other.name:
+        raise ValueError(f"a tow cannot be its own neighbour: {own.name}")
+    if own.name < other.name:
+        result = _solve(own, other, target, overshoot, max_iterations)
+        return result.first, result.second, result
+    result = _solve(other, own, target, overshoot, max_iterations)
+    return result.second, result.first, result

@@ -1,0 +1,241 @@
+"""The outward skin of a tow as the contact algorithms see it: points, triangles, move directions, limits.
+
+A :class:`Skin` is built from one tow alone (its surface, or its mesh's skin faces), so every task that
+needs it builds the same one: the pair computations in :mod:`wovenflow.contact.pairs` rely on this.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from wovenflow.data.surfaces import TowSurface
+from wovenflow.data.towmesh import TowMesh
+from wovenflow.engines.winding import winding_numbers
+
+__all__ = [
+    "Skin",
+    "inward_normals",
+    "local_thickness",
+    "mesh_skin",
+    "node_sections",
+    "polygon_inward_normals",
+    "sample_points",
+    "surface_skin",
+    "unique_edges",
+]
+
+
+@dataclass(frozen=True)
+class Skin:
+    """Closed outward triangle skin of one tow, with what its points may do.
+
+    Attributes
+    ----------
+    name, role : str
+    ids : (v,) int64
+        Ids of the skin points in the tow's own node / vertex array.
+    points : (v, 3) float64
+    triangles : (t, 3) int64
+        Outward triangles, indices into ``points``.
+    direction : (v, 3) float64
+        Unit direction each point moves in when it must retreat (toward the tow's interior).
+    max_displacement : float
+        Largest total displacement as a fraction of the local thickness (see :meth:`limits`).
+    edges : (e, 2) int64
+        Unique edges of ``triangles``.
+    parents, weights : (s, 3) int64, (s, 3) float64
+        Contact sample points (see :func:`sample_points`).
+    cuts : tuple of int
+        Sample index ranges of the levels: points ``[c0, c1)``, edge midpoints, triangle centroids.
+
+    """
+
+    name: str
+    role: str
+    ids: np.ndarray
+    points: np.ndarray
+    triangles: np.ndarray
+    direction: np.ndarray
+    max_displacement: float
+    edges: np.ndarray
+    parents: np.ndarray
+    weights: np.ndarray
+    cuts: tuple[int, ...]
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) bounding box of the points."""
+        return np.stack([self.points.min(axis=0), self.points.max(axis=0)])
+
+    def limits(self, which: np.ndarray) -> np.ndarray:
+        """Largest total displacement (length) of the points ``which``: fraction x local thickness.
+
+        Each point's value depends on that point and the skin only, so it can be computed for any
+        subset, in any order, with the same result.
+        """
+        idx = np.asarray(which, dtype=np.int64)
+        thickness = local_thickness(self.points, self.triangles, self.direction[idx], start=self.points[idx])
+        return self.max_displacement * thickness
+
+
+def inward_normals(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(v, 3) unit inward vertex normals of an outward triangle surface (area weighted)."""
+    p = points[triangles]
+    face = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])  # 2 x area x outward unit normal
+    acc = np.zeros_like(points)
+    for k in range(3):
+        np.add.at(acc, triangles[:, k], face)
+    norm = np.linalg.norm(acc, axis=1, keepdims=True)
+    return -acc / np.where(norm > 0, norm, 1.0)
+
+
+def polygon_inward_normals(points: np.ndarray, quads: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(v, 3) unit inward vertex normals of an outward quad/triangle skin, area weighted.
+
+    A quad's normal is the cross product of its diagonals (independent of how it is triangulated), so
+    symmetric meshes get symmetric normals.
+    """
+    acc = np.zeros_like(points)
+    if len(quads):
+        q = points[quads]
+        face = 0.5 * np.cross(q[:, 2] - q[:, 0], q[:, 3] - q[:, 1])
+        for k in range(4):
+            np.add.at(acc, quads[:, k], face)
+    if len(triangles):
+        p = points[triangles]
+        face = 0.5 * np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        for k in range(3):
+            np.add.at(acc, triangles[:, k], face)
+    norm = np.linalg.norm(acc, axis=1, keepdims=True)
+    return -acc / np.where(norm > 0, norm, 1.0)
+
+
+def local_thickness(
+    points: np.ndarray,
+    triangles: np.ndarray,
+    direction: np.ndarray,
+    steps: int = 32,
+    start: np.ndarray | None = None,
+) -> np.ndarray:
+    """Length of the chord from each start point along ``direction`` through the own tow, (k,) float64.
+
+    A vectorised ray march: winding numbers (against the skin ``points``/``triangles``) of
+    ``start + t * direction`` on a geometric grid of ``t`` up to the skin's largest bounding-box extent,
+    then four bisection steps on the first exit. Rays that never leave get the largest extent.
+    ``start`` defaults to ``points`` (then ``direction`` is (v, 3)).
+    """
+    extent = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
+    origin = points if start is None else np.asarray(start, dtype=np.float64)
+    v = len(origin)
+    if v == 0 or extent == 0.0:
+        return np.zeros(v)
+    # geometric grid: fine near the surface (thin tows), coarse far away (wide ones)
+    t = extent * np.geomspace(1e-3, 1.0, steps)
+    probe = origin[:, None, :] + t[None, :, None] * direction[:, None, :]
+    w = winding_numbers(points, triangles, probe.reshape(-1, 3)).reshape(v, steps)
+    inside = w > 0.5
+    entered = np.maximum.accumulate(inside, axis=1)
+    exited = entered & ~inside
+    first = np.where(exited.any(axis=1), exited.argmax(axis=1), steps)
+    hi = np.where(first < steps, t[np.minimum(first, steps - 1)], extent)
+    lo = np.where(first > 0, t[np.maximum(first - 1, 0)], 0.0)
+    lo = np.where(first < steps, lo, extent)
+    for _ in range(4):
+        mid = 0.5 * (lo + hi)
+        inside_mid = winding_numbers(points, triangles, origin + mid[:, None] * direction) > 0.5
+        lo = np.where(inside_mid, mid, lo)
+        hi = np.where(inside_mid, hi, mid)
+    return 0.5 * (lo + hi)
+
+
+def unique_edges(triangles: np.ndarray) -> np.ndarray:
+    """(e, 2) int64 sorted unique edges of a triangle list (sorted by first, then second node)."""
+    if len(triangles) == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    edges = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1)
+    width = int(edges.max()) + 1
+    code = np.unique(edges[:, 0].astype(np.int64) * width + edges[:, 1])
+    return np.stack([code // width, code % width], axis=1).astype(np.int64)
+
+
+def sample_points(triangles: np.ndarray, v: int) -> tuple[np.ndarray, np.ndarray]:
+    """Points checked for contact on a triangle skin: vertices, edge midpoints, triangle centroids.
+
+    Returns
+    -------
+    parents : (s, 3) int64
+        The (up to three) skin points each sample interpolates.
+    weights : (s, 3) float64
+        Interpolation weights (rows sum to 1).
+
+    """
+    verts = np.arange(v, dtype=np.int64)
+    edges = unique_edges(triangles)
+    parents = np.concatenate(
+        [np.stack([verts, verts, verts], axis=1), np.column_stack([edges, edges[:, 1]]), triangles]
+    ).astype(np.int64)
+    weights = np.concatenate(
+        [
+            np.tile([1.0, 0.0, 0.0], (v, 1)),
+            np.tile([0.5, 0.5, 0.0], (len(edges), 1)),
+            np.full((len(triangles), 3), 1.0 / 3.0),
+        ]
+    )
+    return parents, weights
+
+
+def node_sections(mesh: TowMesh, nodes: np.ndarray) -> np.ndarray:
+    """(k,) int64 index of the section (``profile_centroids``) each point lies on (nearest section plane)."""
+    centroids = mesh.profile_centroids
+    tangents = mesh.profile_axes[:, 0, :]
+    if len(centroids) == 0:
+        return np.zeros(len(nodes), dtype=np.int64)
+    offset = nodes[:, None, :] - centroids[None, :, :]
+    along = np.abs(np.einsum("kpj,pj->kp", offset, tangents))
+    radial = np.linalg.norm(offset, axis=2)
+    # among the few nearest centroids (a far section's plane may pass near a node of a curved tow),
+    # the section whose plane is nearest
+    near = min(4, len(centroids))
+    candidates = np.argsort(radial, axis=1, kind="stable")[:, :near]
+    best = np.argmin(np.take_along_axis(along, candidates, axis=1), axis=1)
+    return candidates[np.arange(len(nodes)), best].astype(np.int64)
+
+
+def _finish(
+    name: str, role: str, ids: np.ndarray, points: np.ndarray, triangles: np.ndarray,
+    direction: np.ndarray, max_displacement: float,
+) -> Skin:
+    edges = unique_edges(triangles)
+    parents, weights = sample_points(triangles, len(points))
+    cuts = (0, len(points), len(points) + len(edges), len(parents))
+    return Skin(name, role, ids, points, triangles, direction, max_displacement, edges, parents, weights, cuts)
+
+
+def surface_skin(tow: TowSurface, max_displacement: float) -> Skin:
+    """Skin of a tow surface; points move along the inward vertex normal."""
+    points = np.asarray(tow.vertices, dtype=np.float64)
+    triangles = np.asarray(tow.faces, dtype=np.int64)
+    ids = np.arange(len(points), dtype=np.int64)
+    return _finish(tow.name, tow.role, ids, points, triangles, inward_normals(points, triangles), max_displacement)
+
+
+def mesh_skin(mesh: TowMesh, max_displacement: float, move_direction: str) -> Skin:
+    """Skin of a swept mesh (its skin faces, triangulated); points move per ``move_direction``.
+
+    ``"normal"``: inward vertex normal of the skin; ``"centerline"``: toward the centroid of the node's
+    section (falls back to the normal where the node sits on the centroid).
+    """
+    triangles_all, _ = mesh.skin_triangles()
+    ids, local = np.unique(triangles_all, return_inverse=True)
+    triangles = local.reshape(-1, 3).astype(np.int64)
+    points = np.asarray(mesh.nodes[ids], dtype=np.float64)
+    quads, tris = mesh.skin_polygons()
+    normals = polygon_inward_normals(points, np.searchsorted(ids, quads), np.searchsorted(ids, tris))
+    direction = normals
+    if move_direction == "centerline":
+        toward = mesh.profile_centroids[node_sections(mesh, points)] - points
+        norm = np.linalg.norm(toward, axis=1, keepdims=True)
+        direction = np.where(norm > 1e-12, toward / np.where(norm > 0, norm, 1.0), normals)
+    return _finish(mesh.name, mesh.role, ids.astype(np.int64), points, triangles, direction, max_displacement)

@@ -1,0 +1,118 @@
+"""Stage ``touch``: which skin faces of a tow touch which neighbour, and which face the matrix."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from wovenflow.contact.checks import closed_skin
+from wovenflow.contact.depenetrate import ordered_neighbours
+from wovenflow.contact.params import read_params
+from wovenflow.data.contact import TowTouch
+from wovenflow.data.towmesh import TowMesh
+from wovenflow.engines.winding import point_mesh_distances, winding_numbers
+
+__all__ = ["detect_touch", "skin_face_areas"]
+
+
+def skin_face_areas(mesh: TowMesh) -> np.ndarray:
+    """(f,) float64 area of each skin face (row of ``skin_element``), from its triangulation."""
+    triangles, rows = mesh.skin_triangles()
+    p = mesh.nodes[triangles]
+    area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1)
+    return np.bincount(rows, weights=area, minlength=len(mesh.skin_element))
+
+
+def _face_node_table(mesh: TowMesh) -> np.ndarray:
+    """(f, 4) node ids of each skin face (triangles padded with -1), rows as in ``skin_element``."""
+    quads, tris = mesh.skin_polygons()
+    quad_rows, tri_rows = mesh.skin_face_rows()
+    table = np.full((len(mesh.skin_element), 4), -1, dtype=np.int64)
+    table[quad_rows] = quads
+    table[tri_rows, :3] = tris
+    return table
+
+
+def detect_touch(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mapping[str, Any]) -> TowTouch:
+    """Classify every skin face of ``mesh``: touching one neighbour, or facing the matrix.
+
+    Parameters
+    ----------
+    mesh : TowMesh
+        The tow's de-penetrated mesh.
+    neighbours : sequence of TowMesh
+        The neighbours' de-penetrated meshes (any order, unique names).
+    params : mapping
+        The contact config slice; reads ``critical_distance`` (dc, length) and ``touching_roles``.
+
+    Returns
+    -------
+    TowTouch
+        A skin node is *near* neighbour j when its distance to j's skin is at most dc (nodes inside j
+        count as near). A skin face with three or more nodes near j touches j, for neighbours whose role
+        pair is in ``touching_roles``; a face touching several goes to the one with the smallest mean
+        node distance (ties: the first name). ``partners`` lists, sorted by name, the neighbours touched
+        by at least one face; ``skin_partner`` is -1 for matrix faces. ``report["touch"]`` holds the
+        touch area and face/node counts per partner and the matrix-facing area.
+
+    """
+    p = read_params(params)
+    dc = p.critical_distance
+    faces = _face_node_table(mesh)
+    valid = faces >= 0
+    skin_ids = np.unique(faces[valid])
+    lo = mesh.nodes[skin_ids].min(axis=0) - dc
+    hi = mesh.nodes[skin_ids].max(axis=0) + dc
+    f = len(faces)
+    candidates: list[tuple[str, np.ndarray, int]] = []  # (name, mean distance per face, near nodes)
+    for other in ordered_neighbours(mesh.name, neighbours, lambda t: t.name):
+        if not p.counts(mesh.role, other.role):
+            continue
+        points, triangles = closed_skin(other)
+        if not (np.all(points.min(axis=0) <= hi) and np.all(points.max(axis=0) >= lo)):
+            continue
+        distance = np.full(len(mesh.nodes), np.inf)
+        box_lo, box_hi = points.min(axis=0) - dc, points.max(axis=0) + dc
+        local = skin_ids[np.all((mesh.nodes[skin_ids] >= box_lo) & (mesh.nodes[skin_ids] <= box_hi), axis=1)]
+        if len(local) == 0:
+            continue
+        distance[local], _, _ = point_mesh_distances(points, triangles, mesh.nodes[local])
+        near = np.zeros(len(mesh.nodes), dtype=bool)
+        near[local] = (distance[local] <= dc) | (winding_numbers(points, triangles, mesh.nodes[local]) > 0.5)
+        face_near = np.where(valid, near[np.where(valid, faces, 0)], False).sum(axis=1)
+        touching = face_near >= 3
+        if not touching.any():
+            continue
+        face_dist = np.where(valid, distance[np.where(valid, faces, 0)], 0.0)
+        mean = np.where(touching, face_dist.sum(axis=1) / valid.sum(axis=1), np.inf)
+        candidates.append((other.name, mean, int(near.sum())))
+    skin_partner = np.full(f, -1, dtype=np.int64)
+    partners: tuple[str, ...] = ()
+    if candidates:
+        stack = np.stack([c[1] for c in candidates])  # (k, f), rows in name order
+        best = np.argmin(stack, axis=0)  # first minimum: ties go to the first name
+        has = np.isfinite(stack.min(axis=0))
+        used = np.unique(best[has])
+        partners = tuple(candidates[i][0] for i in used)
+        remap = np.full(len(candidates), -1, dtype=np.int64)
+        remap[used] = np.arange(len(used))
+        skin_partner = np.where(has, remap[best], -1).astype(np.int64)
+    areas = skin_face_areas(mesh)
+    near_nodes = {name: count for name, _, count in candidates}
+    report = {
+        "critical_distance": dc,
+        "partners": {
+            name: {
+                "area": float(areas[skin_partner == k].sum()),
+                "faces": int(np.count_nonzero(skin_partner == k)),
+                "near_nodes": near_nodes[name],
+            }
+            for k, name in enumerate(partners)
+        },
+        "matrix_area": float(areas[skin_partner == -1].sum()),
+        "matrix_faces": int(np.count_nonzero(skin_partner == -1)),
+        "skin_area": float(areas.sum()),
+    }
+    return TowTouch(mesh.name, partners, skin_partner, {"touch": report})
