@@ -6,7 +6,8 @@ Two variants are built:
   faces (tow/matrix) or the partner tow's continuum skin faces that face this tow (tow/tow). Every tow has
   its own layer, so a touching pair gives two ties.
 * cohesive-free deck (CalculiX): the tow skin is tied directly to the cavity or to the partner's skin,
-  one tie per touching pair, the side with the shorter mean edge as slave; a node already slave in an
+  one tie per touching pair, the side with the finer node spacing as slave (half the edge for the
+  quadratic matrix faces, whose midside nodes must follow the tow face too); a node already slave in an
   earlier tie is dropped from later ones so that no node is slave twice.
 """
 
@@ -97,7 +98,8 @@ def ccx_ties(skins: Sequence[TowSkin], matrix: MatrixMesh, names: Sequence[str],
         elements, faces, corners, all_nodes = _cavity_polys(matrix, 0, names[skin.tow])
         if not len(elements):
             continue
-        if mean_edge(points, [q, t]) <= mean_edge(points, [corners]):
+        # a C3D10 face carries midside nodes: its node spacing is half its edge length
+        if mean_edge(points, [q, t]) < 0.5 * mean_edge(points, [corners]):
             raw.append((skin.tow, -1, skin.face_nodes(rows), elements, faces, 1))
         else:
             raw.append((skin.tow, -1, np.unique(all_nodes), skin.element[rows], skin.face[rows], 0))
