@@ -109,7 +109,7 @@ def test_compdam_cards_around_the_tow_material(single_model, params):
     charlen = cards[i + kw[i:].index("CHARACTERISTIC LENGTH")]
     assert charlen.params["DEFINITION"].upper() == "USER" and charlen.params["COMPONENTS"] == "3"
     init = next(c for c in cards if c.keyword == "INITIAL CONDITIONS" and c.rows[0][0] == "TOWS")
-    values = [float(v) for row in init.rows for v in row][1:]
+    values = [float(v) for v in [v for row in init.rows for v in row][1:]]
     assert len(values) == 19 and values[10] == 1.0 and values[9] == -999.0
     step = next(c for c in cards if c.keyword == "STEP")
     assert step.params["NLGEOM"].upper() == "YES"
