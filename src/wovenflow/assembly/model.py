@@ -131,6 +131,12 @@ def assemble(
             if not exact:
                 warnings.append(f"{names[partner]} does not list {names[skin.tow]} as touching; whole skin is master")
             ties.append((skin.tow, partner, patch.outer_nodes, elements, faces))
+    if n_wedge:
+        edge = points[wedges[:, 3]] - points[wedges[:, 0]]
+        edge /= np.linalg.norm(edge, axis=1, keepdims=True)
+        off_axis = int(np.count_nonzero(np.abs(np.einsum("ij,ij->i", edge, orientations[n_hex:, 2])) < 0.9))
+        if off_axis:
+            warnings.append(f"{off_axis} C3D6 wedges have their 1->4 edge off material axis 3; CompDam needs it along axis 3")
     n_outer = next_id - len(points)
     all_points = np.concatenate([points, *outer_points]) if outer_points else points
     node_part = np.concatenate([

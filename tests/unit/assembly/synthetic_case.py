@@ -20,6 +20,16 @@ from wovenflow.data.elements import HEX8_FACES, TET4_FACES, TET10_EDGES, tet_vol
 FACE_STEPS = np.array([[0, 0, -1], [0, 0, 1], [0, -1, 0], [1, 0, 0], [0, 1, 0], [-1, 0, 0]])
 #: Hexahedron corners as (dx, dy, dz) bits in the order of wovenflow.data.elements.
 HEX_CORNERS = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]])
+#: Two C3D6 wedges per cube, swept along x (triangles in the y-z plane, counter-clockwise seen from +x).
+WEDGE_CORNERS = np.array([
+    [[0, 0, 0], [0, 1, 0], [0, 1, 1], [1, 0, 0], [1, 1, 0], [1, 1, 1]],
+    [[0, 0, 0], [0, 1, 1], [0, 0, 1], [1, 0, 0], [1, 1, 1], [1, 0, 1]],
+])
+#: Outward grid step of wedge faces S1..S5 (None: the internal diagonal face), per wedge of the cube.
+WEDGE_STEPS = (
+    ((-1, 0, 0), (1, 0, 0), (0, 0, -1), (0, 1, 0), None),
+    ((-1, 0, 0), (1, 0, 0), None, (0, 0, 1), (0, -1, 0)),
+)
 
 
 def frame(fiber: Sequence[float]) -> np.ndarray:
@@ -36,8 +46,13 @@ def box_case(
     shape: tuple[int, int, int] = (4, 5, 5),
     h: float = 1.0,
     tows: Sequence[tuple[str, tuple[int, int], tuple[int, int], Sequence[float]]] = (("tow_a", (1, 4), (1, 4), (1, 0, 0)),),
+    x_range: tuple[int, int] | None = None,
+    wedges: bool = False,
 ) -> tuple[list[TowMesh], list[TowTouch], MatrixMesh, DomainSurface]:
-    """Build the case; ``tows`` rows are ``(name, (j0, j1), (k0, k1), fiber direction)``."""
+    """Build the case; ``tows`` rows are ``(name, (j0, j1), (k0, k1), fiber direction)``.
+
+    ``x_range`` (i0, i1) lets the tows end inside the block; ``wedges`` meshes them with two C3D6 per cube.
+    """
     nx, ny, nz = shape
     grid = np.stack(np.meshgrid(np.arange(nx + 1), np.arange(ny + 1), np.arange(nz + 1), indexing="ij"), axis=-1)
     grid_points = grid.reshape(-1, 3).astype(float) * h
@@ -47,27 +62,37 @@ def box_case(
 
     owner = -np.ones((nx, ny, nz), dtype=np.int64)
     for t, (_, (j0, j1), (k0, k1), _) in enumerate(tows):
-        owner[:, j0:j1, k0:k1] = t
+        i0, i1 = x_range or (0, nx)
+        owner[i0:i1, j0:j1, k0:k1] = t
 
     tow_meshes: list[TowMesh] = []
     touches: list[TowTouch] = []
     for t, (name, _, _, fiber) in enumerate(tows):
         cubes = np.argwhere(owner == t)
-        corner_ijk = cubes[:, None, :] + HEX_CORNERS[None]
-        corner_g = gid(corner_ijk)
+        if wedges:
+            # element 2c + w is wedge w of cube c
+            corner_g = gid(cubes[:, None, None, :] + WEDGE_CORNERS[None]).reshape(-1, 6)
+            steps = [(w, f, step) for w in range(2) for f, step in enumerate(WEDGE_STEPS[w]) if step is not None]
+            n_per, width = 2, 6
+        else:
+            corner_g = gid(cubes[:, None, :] + HEX_CORNERS[None])
+            steps = [(0, f, tuple(FACE_STEPS[f])) for f in range(6)]
+            n_per, width = 1, 8
         used, local = np.unique(corner_g, return_inverse=True)
-        hexes = local.reshape(-1, 8)
+        conn = local.reshape(-1, width)
+        hexes = conn if not wedges else np.zeros((0, 8), dtype=np.int64)
+        wedge_conn = conn if wedges else np.zeros((0, 6), dtype=np.int64)
         nodes = grid_points[used]
         axes = frame(fiber)
-        orient = np.repeat(axes[None], len(hexes), axis=0)
+        orient = np.repeat(axes[None], len(conn), axis=0)
         skin_e, skin_f, partner = [], [], []
-        for f in range(6):
-            nb = cubes + FACE_STEPS[f]
+        for w, f, step in steps:
+            nb = cubes + np.array(step)
             inside = np.all((nb >= 0) & (nb < np.array(shape)), axis=1)
             nb_owner = np.full(len(cubes), -2)
             nb_owner[inside] = owner[tuple(nb[inside].T)]
             is_skin = nb_owner != t
-            skin_e.append(np.flatnonzero(is_skin))
+            skin_e.append(n_per * np.flatnonzero(is_skin) + w)
             skin_f.append(np.full(int(is_skin.sum()), f))
             partner.append(nb_owner[is_skin])
         skin_element = np.concatenate(skin_e)
@@ -80,7 +105,7 @@ def box_case(
         centroids = np.array([[i * h, 0.0, 0.0] for i in range(sections)])
         tow_meshes.append(
             TowMesh(
-                name, "warp", nodes, hexes, np.zeros((0, 6), dtype=np.int64), orient, skin_element, skin_face,
+                name, "warp", nodes, hexes, wedge_conn, orient, skin_element, skin_face,
                 centroids, np.repeat(axes[None], sections, axis=0), np.zeros((sections, 4, 3)),
             )
         )

@@ -166,3 +166,19 @@ def test_clamped_mode_has_no_pins(single_case, params):
     model = assemble(*single_case, clamped)
     assert model.pin_nodes.tolist() == [-1, -1]
     assert box_case()[0][0].name == model.tow_names[0]
+
+
+def test_wedge_tow_ending_inside_gets_coh3d6_end_caps(params):
+    case = box_case((6, 5, 5), 1.0, (("tow_a", (1, 4), (1, 4), (1, 0, 0)),), x_range=(1, 5), wedges=True)
+    tow = case[0][0]
+    quads, tris = tow.skin_polygons()
+    model = assemble(*case, params)
+    assert len(model.coh6) == len(tris) == 2 * 2 * 9  # two wedges per cube, both end caps inside
+    assert len(model.coh8) == len(quads) == 4 * 4 * 3
+    assert model.report["skin_faces_on_boundary"] == 0
+    np.testing.assert_allclose(model.nodes[model.coh6[:, 3:]], model.nodes[model.coh6[:, :3]])
+    # 1->4 edge along the fiber here, not along axis 3: flagged for CompDam
+    assert any("C3D6" in w for w in model.report["warnings"])
+    # the cavity covers the end caps too: one tie, all outer nodes slaves
+    (_, partner, slaves, _, _), = model.ties()
+    assert partner == -1 and len(slaves) == int((model.node_part == PART_COHESIVE).sum())

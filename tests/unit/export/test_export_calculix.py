@@ -64,3 +64,12 @@ def test_missing_deck_and_bad_dat(tmp_path):
     with pytest.raises(InputError):
         verify_with_calculix(tmp_path)
     assert parse_dat("nothing here") == {}
+
+
+def test_wedge_tow_inside_the_block(tmp_path):
+    case = box_case((6, 5, 5), 1.0, (("tow_a", (1, 4), (1, 4), (1, 0, 0)),), x_range=(1, 5), wedges=True)
+    result = solve(tmp_path, case)
+    assert result["reuss"] < result["modulus"] < result["voigt"]
+    assert result["strain_energy_modulus"] == pytest.approx(result["modulus"], rel=0.005)
+    deck = (tmp_path / "model.inp").read_text()
+    assert "type=COH3D6" in deck and "type=C3D6" in deck
