@@ -1,0 +1,86 @@
+"""Caching decides what reruns: exact node counts from run records."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import jsonschema
+
+import wovenflow
+from wovenflow.data import decode
+from wovenflow.runtime.store import ArtifactStore
+
+from .conftest import FAST, PLAIN, ROOT
+
+
+def _computed(record: dict) -> dict[str, int]:
+    return {stage: c["computed"] for stage, c in record["stages"].items() if c["computed"]}
+
+
+def test_baseline_runs_every_stage_and_writes_outputs(baseline: dict) -> None:
+    assert baseline["status"] == "ok"
+    schema = json.loads((ROOT / "data_schemas" / "run.schema.json").read_text())
+    jsonschema.validate(baseline, schema)
+    names = {Path(p).name for p in baseline["outputs"]}
+    assert {"model.inp", "model_ccx.inp", "model.vtu"} <= names
+    for stage in ("tow_surface", "tow_mesh", "matrix", "assembly", "export"):
+        assert baseline["stages"][stage]["computed"] >= 1
+
+
+def test_second_run_computes_nothing(baseline: dict, session_store: Path, tmp_path: Path) -> None:
+    again = wovenflow.run(PLAIN, store=session_store, out=tmp_path, scheduler="sync", overrides=FAST)
+    assert again["status"] == "ok"
+    assert _computed(again) == {}
+    total = sum(c["computed"] for c in baseline["stages"].values())
+    assert sum(c["cached"] for c in again["stages"].values()) == total
+    assert sorted(Path(p).name for p in again["outputs"]) == sorted(Path(p).name for p in baseline["outputs"])
+
+
+def test_manifests_validate_against_schema(baseline: dict, session_store: Path) -> None:
+    store = ArtifactStore(session_store)
+    schema = json.loads((ROOT / "data_schemas" / "manifest.schema.json").read_text())
+    entries = list(store.entries())
+    assert entries
+    for stage, key in entries[:20]:
+        jsonschema.validate(store.manifest(stage, key), schema)
+
+
+def test_matrix_edge_length_reruns_only_matrix_assembly_export(baseline: dict, session_store: Path, tmp_path: Path) -> None:
+    record = wovenflow.run(PLAIN, store=session_store, out=tmp_path, scheduler="sync", overrides=[*FAST, "matrix.edge_length=0.45"])
+    assert _computed(record) == {"matrix": 1, "assembly": 1, "export": 1}
+
+
+def test_perimeter_seeds_reruns_tow_meshes_but_not_geometry(baseline: dict, session_store: Path, tmp_path: Path) -> None:
+    record = wovenflow.run(PLAIN, store=session_store, out=tmp_path, scheduler="sync", overrides=[*FAST, "tows.perimeter_seeds=20"])
+    n = baseline["stages"]["tow_surface"]["computed"]
+    computed = _computed(record)
+    assert "tow_surface" not in computed and "tow_profiles" not in computed and "domain" not in computed
+    assert computed["tow_mesh"] == n and computed["mesh_depenetrate"] == n and computed["touch"] == n
+    assert computed["matrix"] == computed["assembly"] == computed["export"] == 1
+
+
+def test_moving_one_tow_reruns_its_chain_and_its_neighbours_only(baseline: dict, session_store: Path, tmp_path: Path) -> None:
+    store = ArtifactStore(session_store)
+    by_label = {e[2]: (e[0], e[1]) for e in store.refs()["plain_weave"]}
+    neighbours = decode(*store.read(*by_label["neighbours"]))
+    moved = neighbours.names[0]
+    record = wovenflow.run(
+        PLAIN, store=session_store, out=tmp_path, scheduler="sync",
+        overrides=[*FAST, f"geometry.generator.moves={{{moved}: [0.0, 0.0, 0.01]}}"],
+    )
+    graph = decode(*store.read(*{e[2]: (e[0], e[1]) for e in store.refs()["plain_weave"]}["neighbours"]))
+
+    def grow(names: set[str]) -> set[str]:
+        return names | {m for n in names for m in graph.neighbours_of(n)}
+
+    surface = grow({moved})  # the moved tow and the neighbours de-penetrating against it
+    meshes = grow(surface)
+    touches = grow(meshes)
+    computed = _computed(record)
+    assert computed["tow_surface"] == 1
+    assert computed["surface_depenetrate"] == len(surface)
+    assert computed["tow_profiles"] == computed["tow_mesh"] == len(surface)
+    assert computed["mesh_depenetrate"] == len(meshes)
+    assert computed["touch"] == len(touches)
+    assert computed["neighbours"] == computed["matrix"] == computed["assembly"] == computed["export"] == 1
