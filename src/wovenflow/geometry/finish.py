@@ -33,6 +33,8 @@ __all__ = ["MAX_HOLE_EDGES", "close_surface", "distance_to_domain", "finish_tow"
 
 #: Largest hole (boundary edges) filled as a "small hole" anywhere on a surface.
 MAX_HOLE_EDGES = 16
+#: A small hole also covers at most this fraction of the surface area.
+SMALL_HOLE_AREA = 5e-3
 #: Components smaller than this fraction of the tow volume are dropped after clipping.
 SLIVER_FRACTION = 1e-6
 
@@ -73,7 +75,8 @@ def close_surface(
     """Return a closed, consistently oriented, outward surface, or raise ``ValueError`` saying why.
 
     With ``repair``: merge near-duplicate vertices, drop degenerate/duplicate triangles, make the
-    winding consistent, fill small holes (at most :data:`MAX_HOLE_EDGES` edges) and cap planar open
+    winding consistent, fill small holes (at most :data:`MAX_HOLE_EDGES` edges, 4 median edge lengths
+    across and :data:`SMALL_HOLE_AREA` of the surface area) and cap planar open
     ends that lie on the domain boundary (a tow already cut by the domain). Without: only exactly
     coincident vertices are merged and anything else wrong is an error.
     """
@@ -98,11 +101,15 @@ def close_surface(
             raise ValueError(f"the surface is open ({len(loops)} holes)")
         tol = length_tolerance(vertices)
         edge = np.median(np.linalg.norm(vertices[faces[:, 0]] - vertices[faces[:, 1]], axis=1))
+        p = vertices[faces]
+        area = 0.5 * float(np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum())
         small, ends, bad = [], [], []
         for loop in loops:
             pts = vertices[loop]
             extent = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
-            if len(loop) <= MAX_HOLE_EDGES and extent <= 4.0 * edge:
+            rel = pts - pts.mean(axis=0)
+            hole = 0.5 * float(np.linalg.norm(np.cross(rel, np.roll(rel, -1, axis=0)).sum(axis=0)))
+            if len(loop) <= MAX_HOLE_EDGES and extent <= 4.0 * edge and hole <= SMALL_HOLE_AREA * area:
                 small.append(loop)
             elif domain is not None and loop_is_planar(pts, 1e3 * tol) and (
                 distance_to_domain(pts, domain).max() <= 1e3 * tol
