@@ -8,14 +8,13 @@ identities -- they are kept as explicit tables so that a change on either side i
     C3D6 / COH3D6            0 1 2 | 3 4 5          bottom triangle 1-3, top 4-6
     C3D10                    0 1 2 3 | 4:(1,2) 5:(2,3) 6:(3,1) 7:(1,4) 8:(2,4) 9:(3,4)  (1-based pairs)
 
-Every writer formats whole arrays at once (one ``%`` format per row via ``np.savetxt``); a million
-elements take seconds.
+Every writer formats whole arrays at once (one ``%`` format over a block of rows); a million
+elements take about a second.
 """
 
 from __future__ import annotations
 
 import hashlib
-import io
 import re
 
 import numpy as np
@@ -66,11 +65,14 @@ def safe_name(name: str, prefix: str = "") -> str:
     return text.upper()
 
 
-def _savetxt(rows: np.ndarray, fmt: str) -> str:
-    buffer = io.StringIO()
-    if len(rows):
-        np.savetxt(buffer, rows, fmt=fmt)
-    return buffer.getvalue()
+def _savetxt(rows: np.ndarray, fmt: str, chunk: int = 200_000) -> str:
+    """Format a 2-D array with one ``%`` format per row (like ``np.savetxt``, about 2x faster)."""
+    parts = []
+    line = fmt + "\n"
+    for start in range(0, len(rows), chunk):
+        block = rows[start : start + chunk]
+        parts.append((line * len(block)) % tuple(block.ravel().tolist()))
+    return "".join(parts)
 
 
 def write_nodes(index: np.ndarray, points: np.ndarray, keyword: str = "*Node") -> str:
