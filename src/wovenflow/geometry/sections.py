@@ -126,26 +126,26 @@ def sections_to_surface(sections: list[np.ndarray], report: dict[str, Any]) -> t
     return tube_mesh(stack)
 
 
-def _parse_json(path: Path) -> tuple[str | None, list[Any]]:
+def _parse_json(path: Path, tow: str | None) -> tuple[str | None, list[Any]]:
     try:
         data = json.loads(path.read_text(encoding="utf-8"))
     except (UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise InputError(f"not a JSON sections file ({exc})", file=path) from exc
+        raise InputError(f"not a JSON sections file ({exc})", file=path, tow=tow) from exc
     if not isinstance(data, dict) or "sections" not in data:
-        raise InputError('a JSON sections file must be an object with a "sections" list', file=path)
+        raise InputError('a JSON sections file must be an object with a "sections" list', file=path, tow=tow)
     units = data.get("units")
     if units is not None and not isinstance(units, str):
-        raise InputError('"units" must be a string such as "mm"', file=path)
+        raise InputError('"units" must be a string such as "mm"', file=path, tow=tow)
     if not isinstance(data["sections"], list):
-        raise InputError('"sections" must be a list of sections', file=path)
+        raise InputError('"sections" must be a list of sections', file=path, tow=tow)
     return units, data["sections"]
 
 
-def _parse_csv(path: Path) -> tuple[str | None, list[Any]]:
+def _parse_csv(path: Path, tow: str | None) -> tuple[str | None, list[Any]]:
     try:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as exc:
-        raise InputError(f"not a CSV sections file ({exc})", file=path) from exc
+        raise InputError(f"not a CSV sections file ({exc})", file=path, tow=tow) from exc
     lines = text.splitlines()
     units = None
     if lines and lines[0].lstrip().startswith("#"):
@@ -154,18 +154,18 @@ def _parse_csv(path: Path) -> tuple[str | None, list[Any]]:
             units = head.split(":", 1)[-1].strip()
     rows = list(csv.reader(lines))
     if not rows or [c.strip().lower() for c in rows[0]] != ["section", "x", "y", "z"]:
-        raise InputError("a CSV sections file needs the header 'section,x,y,z'", file=path)
+        raise InputError("a CSV sections file needs the header 'section,x,y,z'", file=path, tow=tow)
     groups: dict[int, list[list[float]]] = {}
     for n, row in enumerate(rows[1:], start=2):
         if not row or all(not c.strip() for c in row):
             continue
         if len(row) != 4:
-            raise InputError(f"line {n}: expected 4 columns, got {len(row)}", file=path)
+            raise InputError(f"line {n}: expected 4 columns, got {len(row)}", file=path, tow=tow)
         try:
             label = int(row[0])
             point = [float(c) for c in row[1:]]
         except ValueError as exc:
-            raise InputError(f"line {n}: {exc}", file=path) from exc
+            raise InputError(f"line {n}: {exc}", file=path, tow=tow) from exc
         groups.setdefault(label, []).append(point)
     return units, [groups[k] for k in sorted(groups)]
 
@@ -188,9 +188,9 @@ def read_sections_file(path: Path, units: str, tow: str | None = None) -> list[n
         raise InputError(f"cannot read the file ({exc.strerror})", file=path, tow=tow) from exc
     suffix = path.suffix.lower()
     if suffix == ".json":
-        file_units, raw = _parse_json(path)
+        file_units, raw = _parse_json(path, tow)
     elif suffix == ".csv":
-        file_units, raw = _parse_csv(path)
+        file_units, raw = _parse_csv(path, tow)
     else:
         raise InputError(f"unsupported sections format {suffix!r} (use .json or .csv)", file=path, tow=tow)
     if file_units is not None and file_units.strip().lower() != units.strip().lower():
