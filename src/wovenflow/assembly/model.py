@@ -102,6 +102,10 @@ def assemble(
         for i, t in enumerate(tows)
     ]
 
+    for skin in skins:
+        if len(skin.rows_facing(-1)) and names[skin.tow] not in matrix.cavity_tows:
+            raise GeometryError("the matrix mesh has no cavity for this tow", tow=names[skin.tow])
+
     # ---- cohesive layers and their ties ------------------------------------------------------
     next_id = len(points)
     outer_points: list[np.ndarray] = []

@@ -55,8 +55,9 @@ def tow_thickness(model: AssembledModel) -> float:
     return float(np.cbrt(np.median(vol))) if len(vol) else 1.0
 
 
-def _depvar(names: tuple[str, ...]) -> str:
-    return "*Depvar\n19,\n" + "".join(f"{i + 1}, {n}\n" for i, n in enumerate(names))
+def _depvar(names: tuple[str, ...], delete: bool = False) -> str:
+    head = "*Depvar, delete=11\n" if delete else "*Depvar\n"
+    return head + "19,\n" + "".join(f"{i + 1}, {n}\n" for i, n in enumerate(names))
 
 
 def _initial_solution(elset: str, alpha: float) -> str:
@@ -150,7 +151,6 @@ def abaqus_deck(model: AssembledModel, materials: Mapping[str, Any], analysis: M
         "*Preprint, echo=NO, model=NO, history=NO, contact=NO\n",
         write_nodes(every, model.nodes),
         solids, cohesive_elems,
-        write_set("*Elset", "MATRIX_ALL", element_ids(np.arange(len(model.tets)))),
         boundary_sets(model, ccx=False),
         orientation_cards(model, abaqus=True),
         "*Section Controls, name=TOW_CONTROLS, distortion control=YES\n",
@@ -158,7 +158,7 @@ def abaqus_deck(model: AssembledModel, materials: Mapping[str, Any], analysis: M
                 for t in range(len(model.tow_names))),
         "*Solid Section, elset=MATRIX, material=MAT_MATRIX\n,\n",
         f"*Material, name=MAT_TOW\n*Density\n{float(tow['density']):.6g},\n",
-        _depvar(DEPVAR_NAMES),
+        _depvar(DEPVAR_NAMES, delete=True),
         "*Characteristic Length, definition=USER, components=3\n",
         user_material_lines(compdam_tow_constants(tow, tow_thickness(model))),
         f"*Material, name=MAT_MATRIX\n*Density\n{float(matrix['density']):.6g},\n",

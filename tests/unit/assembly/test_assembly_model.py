@@ -159,6 +159,9 @@ def test_errors(single_case, params):
                                 cavity_offsets=np.zeros(2, np.int64))
     with pytest.raises(GeometryError, match="empty"):
         assemble(tows, touches, empty, domain, params)
+    renamed = dataclasses.replace(matrix, cavity_tows=("other",))
+    with pytest.raises(GeometryError, match="no cavity"):
+        assemble(tows, touches, renamed, domain, params)
 
 
 def test_clamped_mode_has_no_pins(single_case, params):
