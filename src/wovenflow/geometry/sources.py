@@ -123,7 +123,7 @@ def plan_tow_sources(geometry: Mapping[str, Any], base_dir: Path, units: str) ->
     from wovenflow.geometry.texgen import plan_texgen
 
     path = _texgen_file(geometry, base_dir)
-    return _unique([TowSource(name, role_of(name, rules, role), "texgen", str(path), {"yarn": index})
+    return _unique([TowSource(name, role_of(name, rules, role), "texgen", str(path), {"yarn": index, "units": str(units)})
                     for index, name, role in plan_texgen(path)])
 
 
@@ -202,8 +202,13 @@ def load_tow_surface(source: TowSource, domain: DomainSurface, geometry: Mapping
         label = f"generator:{source.spec.get('generator', '')}"
         nominal = np.asarray(source.spec["axis"], dtype=np.float64) if "axis" in source.spec else None
     elif source.kind == "texgen":
-        from wovenflow.geometry.texgen import texgen_yarn_surface
+        from wovenflow.geometry.texgen import texgen_units, texgen_yarn_surface
 
+        model_units = texgen_units(Path(str(source.path)))
+        want = str(source.spec.get("units", model_units or ""))
+        if model_units and want and model_units.strip().lower() != want.strip().lower():
+            raise InputError(f"mixed units: the model is in {model_units!r}, the workflow in {want!r}",
+                             file=source.path, tow=source.name)
         vertices, faces = texgen_yarn_surface(Path(str(source.path)), int(source.spec["yarn"]), source.name)
         label = f"texgen:{source.path}"
     else:
