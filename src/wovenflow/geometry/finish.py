@@ -15,7 +15,7 @@ from scipy.sparse.csgraph import connected_components
 
 from wovenflow.data.surfaces import ROLES, DomainSurface, TowSurface
 from wovenflow.engines.manifold import intersect_meshes
-from wovenflow.errors import GeometryError, InputError
+from wovenflow.errors import GeometryError, InputError, MeshQualityError
 from wovenflow.geometry.axes import canonical_sign, given_axis, pca_axis
 from wovenflow.geometry.repair import (
     boundary_loops,
@@ -28,6 +28,7 @@ from wovenflow.geometry.repair import (
     orient_consistently,
 )
 from wovenflow.geometry.tube import signed_volume
+from wovenflow.tolerances import strict
 
 __all__ = ["MAX_HOLE_EDGES", "close_surface", "distance_to_domain", "finish_tow", "orient_components"]
 
@@ -215,4 +216,8 @@ def finish_tow(
         axis, report["major_axis_from"] = pca_axis(vertices), "pca"
     report["volume"] = signed_volume(vertices, faces)
     report["triangles"] = len(faces)
+    if strict():
+        _, counts = edge_use_counts(faces)
+        if np.any(counts != 2) or report["volume"] <= 0:
+            raise MeshQualityError("finished tow surface is not closed and outward", tow=name)
     return TowSurface(name, role, vertices, faces, axis, source, report)

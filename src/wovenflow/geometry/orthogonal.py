@@ -14,7 +14,8 @@ Layout (all lengths in the workflow unit, defaults in mm):
 Layers are stacked with a clearance ``gap`` between touching sections; the domain is the box around
 the stack plus ``surface_margin`` at top and bottom. The preset ``"paper"`` is the seed paper's RUC:
 2.56 / 2.88 mm spacings, 8 warp layers, one binder per dent, warp/weft aspect ratio about 12, plate
-about 3.3 mm thick (the paper: 3.2 mm), tow volume fraction about 0.45.
+about 3.3 mm thick (the paper: 3.2 mm), tow volume fraction about 0.49; 72 tows (32 warps, 36 wefts,
+4 binders). The preset ``"small"`` (also the defaults) has 2 warp layers, 2 stacks, 4 columns: 18 tows.
 """
 
 from __future__ import annotations
@@ -54,6 +55,7 @@ ORTHOGONAL_DEFAULTS: dict[str, Any] = {
 #: Named presets: parameter values applied under the user's own ``params``.
 ORTHOGONAL_PRESETS: dict[str, dict[str, Any]] = {
     "paper": {"warp_layers": 8, "weft_layers": 9, "stacks": 4, "columns": 4},
+    "small": {"warp_layers": 2, "weft_layers": 3, "stacks": 2, "columns": 4},
 }
 
 

@@ -141,3 +141,47 @@ def test_committed_examples_load_and_are_repaired(example):
         assert tows["warp_1"].report["holes_filled"] == 1
         assert tows["weft_1"].report["open_ends_capped"] == 2
         assert domain.volume == pytest.approx(4.8 * 4.8 * 0.62)
+
+
+def test_any_domain_shape_cylinder_domain_file(tmp_path):
+    radius, a, b = 2.0, 0.1, 0.05
+    cyl = trimesh.creation.cylinder(radius=radius, height=1.0, sections=256)
+    cyl.export(str(tmp_path / "domain.stl"))
+    tube = elliptic_tube(a, b, 6.0, n_around=32)
+    trimesh.Trimesh(tube.vertices, tube.faces, process=False).export(str(tmp_path / "t.stl"))
+    geometry = make_geometry(source="surfaces", tows="t.stl", domain="domain.stl")
+    _, domain, tows = _load_all(geometry, tmp_path)
+    assert not domain.is_box
+    assert domain.volume == pytest.approx(np.pi * radius**2, rel=1e-3)
+    tow = tows["t"]
+    area = tube.volume / 6.0
+    assert tow.volume == pytest.approx(area * 2 * radius, rel=2e-3)
+    assert np.all(np.linalg.norm(tow.vertices[:, :2], axis=1) <= radius + 1e-6)
+
+
+def test_non_convex_sections_are_capped_by_ear_clipping():
+    from wovenflow.geometry.sections import sections_to_surface
+
+    ell = np.array([[0, 0], [2, 0], [2, 0.5], [0.5, 0.5], [0.5, 2], [0, 2]], dtype=float)  # an L, area 1.75
+    ell = ell - [1.5, 0.2]  # centroid outside the star-shaped kernel
+    secs = [np.column_stack([np.full(len(ell), x), ell]) for x in (0.0, 1.0, 3.0)]
+    report = {}
+    v, f = sections_to_surface(secs, report)
+    mesh = trimesh.Trimesh(v, f, process=False)
+    assert mesh.is_watertight and mesh.is_winding_consistent
+    assert mesh.volume == pytest.approx(1.75 * 3.0, rel=1e-9)
+
+
+def test_orthogonal_tessellation_and_small_preset():
+    small = plan_tow_sources(make_geometry(generator={"kind": "orthogonal_3d", "preset": "small"}), Path("."), "mm")
+    tiled = plan_tow_sources(make_geometry(generator={"kind": "orthogonal_3d", "tessellate": [2, 1]}), Path("."), "mm")
+    assert len(small) == 18
+    roles = [s.role for s in tiled]
+    assert (roles.count("warp"), roles.count("weft"), roles.count("binder")) == (4, 24, 2)
+
+
+def test_public_api_names_exist():
+    import wovenflow.geometry as geometry
+
+    for name in geometry.__all__:
+        assert callable(getattr(geometry, name))
