@@ -173,8 +173,14 @@ def load_domain(geometry: Mapping[str, Any], base_dir: Path) -> DomainSurface:
         vertices, faces = close_surface(vertices, faces, None, bool(geometry.get("repair", True)), report)
     except ValueError as exc:
         raise InputError(f"the domain surface must be closed: {exc}", file=path) from exc
-    if signed_volume(vertices, faces) <= 0:
+    volume = signed_volume(vertices, faces)
+    if volume <= 0:
         raise InputError("the domain surface encloses no volume", file=path)
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    tol = 1e-6 * float(np.linalg.norm(hi - lo))
+    at_corner = np.all((np.abs(vertices - lo) <= tol) | (np.abs(vertices - hi) <= tol))
+    if at_corner and abs(volume - np.prod(hi - lo)) <= 1e-6 * np.prod(hi - lo):
+        return DomainSurface.from_box(lo, hi, source=str(path))  # an axis-aligned box given as a mesh
     return DomainSurface(vertices, faces, source=str(path))
 
 

@@ -141,6 +141,7 @@ def test_committed_examples_load_and_are_repaired(example):
         assert tows["warp_1"].report["holes_filled"] == 1
         assert tows["weft_1"].report["open_ends_capped"] == 2
         assert domain.volume == pytest.approx(4.8 * 4.8 * 0.62)
+        assert domain.is_box  # a box given as a mesh is recognised
 
 
 def test_any_domain_shape_cylinder_domain_file(tmp_path):
