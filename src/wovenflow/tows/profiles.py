@@ -1,0 +1,178 @@
+"""Stage ``tow_profiles``: centerline, profile planes, profiles and material frames of one tow.
+
+Seed paper, "Tows" (figure 6): centroids of sections normal to the major axis give a first centerline;
+it is refined by re-slicing normal to the current centerline until the centroids stop moving (binders
+that turn through the thickness need this); it is resampled uniformly at the fiber-direction element
+size; each profile is the section normal to the average of the adjacent centerline segments; PCA of a
+profile gives axis 2. Tows that end in a flat cap (clipped by the domain) get end profiles on the cap.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from wovenflow.data.arrays import ragged_join
+from wovenflow.data.profiles import TowProfiles
+from wovenflow.data.surfaces import TowSurface
+from wovenflow.errors import GeometryError, InputError
+from wovenflow.tows.centerline import find_end, initial_centerline, pick_loop, resample_polyline, tangents
+from wovenflow.tows.frames import profile_frames
+from wovenflow.tows.slicing import Loop, Slicer
+
+__all__ = ["tow_profiles"]
+
+
+def _param(params: Mapping[str, Any], name: str, default: Any) -> Any:
+    return params.get(name, default)
+
+
+def _between(points: np.ndarray, start: Any, stop: Any) -> np.ndarray:
+    """Keep the points strictly inside the two end planes."""
+    inside = ((points - start.origin) @ start.normal < 0) & ((points - stop.origin) @ stop.normal < 0)
+    return points[inside]
+
+
+def _slice_interior(
+    slicer: Slicer, points: np.ndarray, normals: np.ndarray, tow: str
+) -> list[Loop]:
+    loops: list[Loop] = []
+    for k in range(1, len(points) - 1):
+        loop = pick_loop(slicer.section(points[k], normals[k]), points[k], normals[k], points[k])
+        if loop is None:
+            raise GeometryError("the profile plane misses the tow", tow=tow, where=f"profile {k}")
+        loops.append(loop)
+    return loops
+
+
+#: The tube axis of a loop (see :class:`~wovenflow.tows.slicing.Loop`) replaces the centerline normal only
+#: when its eigenvalue ratio is below this and it is within :data:`AXIS_MAX_DEG` of the centerline normal.
+AXIS_RATIO_MAX = 0.3
+AXIS_MAX_DEG = 30.0
+
+
+def _trusted_axis(loop: Loop, guess: np.ndarray) -> np.ndarray:
+    """The loop's tube axis oriented like ``guess`` when trustworthy, else ``guess``."""
+    axis = loop.tube_axis if loop.tube_axis @ guess >= 0 else -loop.tube_axis
+    if loop.axis_ratio < AXIS_RATIO_MAX and axis @ guess >= np.cos(np.radians(AXIS_MAX_DEG)):
+        return axis
+    return guess
+
+
+def _realign(
+    slicer: Slicer, points: np.ndarray, normals: np.ndarray, loops: list[Loop]
+) -> tuple[list[Loop], np.ndarray, int]:
+    """Re-cut each interior profile normal to the local tube axis where that axis is trusted.
+
+    The chord-based normal is off by about a quarter of a segment's turning where a straight run enters
+    a bend; the tube axis is not. Returns the loops, all normals and how many profiles changed.
+    """
+    normals = normals.copy()
+    out: list[Loop] = []
+    changed = 0
+    for k, loop in enumerate(loops, start=1):
+        axis = _trusted_axis(loop, normals[k])
+        if axis is normals[k] or axis @ normals[k] > 1 - 1e-12:
+            out.append(loop)
+            continue
+        new = pick_loop(slicer.section(points[k], axis), points[k], axis, points[k])
+        if new is None:
+            out.append(loop)
+            continue
+        out.append(new)
+        normals[k] = axis
+        changed += 1
+    return out, normals, changed
+
+
+def tow_profiles(surface: TowSurface, params: Mapping[str, Any]) -> TowProfiles:
+    """Profiles of one tow, spaced by the fiber-direction element size.
+
+    Parameters
+    ----------
+    surface : TowSurface
+        Closed, outward triangle surface; ``major_axis`` orients the first centerline.
+    params : mapping
+        ``fiber_element_size`` (length unit, paper 0.2 mm), ``centerline_iterations`` (int, default 5),
+        ``centerline_tolerance`` (centroid movement that ends the refinement, relative to
+        ``fiber_element_size``, default 0.05).
+
+    Returns
+    -------
+    TowProfiles
+        ``p = segments + 1`` profiles from one end to the other; ``axes`` rows are axes 1 (profile normal,
+        oriented from the first to the last profile), 2 (PCA major axis), 3 = 1 x 2. ``report`` holds the
+        refinement history, the end kinds and the centerline length.
+
+    Raises
+    ------
+    InputError
+        ``fiber_element_size`` not positive.
+    GeometryError
+        A profile plane misses the tow or fewer than two sections exist.
+
+    """
+    name = surface.name
+    h = float(params["fiber_element_size"])
+    if not h > 0:
+        raise InputError(f"fiber_element_size must be > 0, got {h}", tow=name, field="fiber_element_size")
+    iterations = int(_param(params, "centerline_iterations", 5))
+    tolerance = float(_param(params, "centerline_tolerance", 0.05)) * h
+    slicer = Slicer(surface.vertices, surface.faces)
+    first = initial_centerline(slicer, surface.major_axis, h, name)
+    start = find_end(slicer, first[0], first[1], h, name, "start")
+    stop = find_end(slicer, first[-1], first[-2], h, name, "end")
+    line = np.concatenate([[start.loop.centroid], _between(first, start, stop), [stop.loop.centroid]])
+    history: list[float] = []
+    converged = False
+    loops: list[Loop] = []
+    points = line
+    normals = tangents(line)
+    segments = 0
+    for _ in range(max(iterations, 1)):
+        length = float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
+        new_segments = max(1, round(length / h))
+        points = resample_polyline(line, new_segments + 1)
+        normals = tangents(points)
+        loops = _slice_interior(slicer, points, normals, name)
+        new_line = np.concatenate([[start.loop.centroid], [lp.centroid for lp in loops], [stop.loop.centroid]])
+        move = float(np.linalg.norm(new_line - points, axis=1).max())
+        history.append(move)
+        same = new_segments == segments
+        segments = new_segments
+        line = new_line
+        if same and move < tolerance:
+            converged = True
+            break
+    loops, normals, realigned = _realign(slicer, points, normals, loops)
+    all_loops = [start.loop, *loops, stop.loop]
+    centroids = np.array([lp.centroid for lp in all_loops])
+    frame_normals = normals.copy()
+    c = centroids
+    ends = (
+        (0, start.loop, -3 * c[0] + 4 * c[1] - c[2] if len(c) > 2 else c[1] - c[0]),
+        (-1, stop.loop, 3 * c[-1] - 4 * c[-2] + c[-3] if len(c) > 2 else c[-1] - c[-2]),
+    )
+    for index, loop, guess in ends:
+        guess = guess / np.linalg.norm(guess)
+        frame_normals[index] = _trusted_axis(loop, guess)
+    axes, counts = profile_frames(frame_normals, [lp.points for lp in all_loops])
+    flat, offsets = ragged_join([lp.points for lp in all_loops], np.float64, (3,))
+    report = {
+        "segments": int(len(centroids) - 1),
+        "centerline_length": float(np.linalg.norm(np.diff(centroids, axis=0), axis=1).sum()),
+        "centerline_moves": history,
+        "centerline_converged": converged,
+        "ends": [start.kind, stop.kind],
+        "end_planes": [
+            {"origin": start.origin.tolist(), "normal": start.normal.tolist()},
+            {"origin": stop.origin.tolist(), "normal": stop.normal.tolist()},
+        ],
+        "axis2": counts,
+        "profiles_realigned": realigned,
+        "profile_area_min": float(min(lp.area for lp in all_loops)),
+        "profile_area_max": float(max(lp.area for lp in all_loops)),
+    }
+    return TowProfiles(name, surface.role, centroids, axes, flat, offsets, report)
