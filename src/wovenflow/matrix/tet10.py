@@ -30,7 +30,13 @@ def quadratic_tets(points: np.ndarray, tets: np.ndarray) -> tuple[np.ndarray, np
     """
     tets = np.asarray(tets, dtype=np.int64)
     edges = np.sort(tets[:, TET10_EDGES].reshape(-1, 2), axis=1)
-    unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+    n = int(edges.max(initial=0)) + 1
+    if n < 2**31:  # encode the pair in one int64: a fast 1-D unique
+        codes, inverse = np.unique(edges[:, 0] * n + edges[:, 1], return_inverse=True)
+        unique = np.stack([codes // n, codes % n], axis=1)
+    else:
+        unique, inverse = np.unique(edges, axis=0, return_inverse=True)
+    inverse = inverse.ravel()
     mids = 0.5 * (points[unique[:, 0]] + points[unique[:, 1]])
     nodes = np.concatenate([np.asarray(points, dtype=np.float64), mids])
     tets10 = np.concatenate([tets, len(points) + inverse.reshape(-1, 6)], axis=1)

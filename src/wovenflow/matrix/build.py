@@ -1,0 +1,216 @@
+"""Stage "matrix": the C3D10 matrix mesh around the tows, with cavity and domain-boundary surfaces.
+
+Pipeline entry point :func:`matrix_mesh` (one global task after de-penetration).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from time import perf_counter
+from typing import Any
+
+import numpy as np
+
+from wovenflow.data.arrays import ragged_join
+from wovenflow.data.elements import tet_volumes
+from wovenflow.data.matrix import MatrixMesh
+from wovenflow.data.surfaces import DomainSurface
+from wovenflow.data.towmesh import TowMesh
+from wovenflow.errors import InputError, MeshQualityError
+from wovenflow.matrix.faces import (
+    BOX_SIDES,
+    boundary_faces,
+    box_sides,
+    face_geometry,
+    face_owners_by_neighbour,
+    face_owners_by_probe,
+)
+from wovenflow.matrix.quality import quality_report
+from wovenflow.matrix.routes import route_csg, route_embed, route_trim
+from wovenflow.matrix.skins import clip_to_domain, surface_area, surface_volume, tow_skin
+from wovenflow.matrix.snap import snap_to_domain, snap_to_skins
+from wovenflow.matrix.tet10 import quadratic_tets
+
+__all__ = ["PARAMS", "matrix_mesh"]
+
+#: The keys of the ``matrix`` config slice this stage reads (all required).
+PARAMS = ("edge_length", "epsilon", "box_margin", "engine", "optimize", "remesh", "tet_tows", "max_threads")
+_ENGINES = ("wildmesh", "csg")
+
+
+def _check_params(params: Mapping[str, Any]) -> None:
+    missing = [k for k in PARAMS if k not in params]
+    if missing:
+        raise InputError(f"missing matrix parameters {missing}", field="matrix")
+    if params["engine"] not in _ENGINES:
+        raise InputError(f"engine must be one of {_ENGINES}, got {params['engine']!r}", field="matrix.engine")
+    for key in ("edge_length", "epsilon"):
+        if not float(params[key]) > 0:
+            raise InputError(f"must be > 0, got {params[key]!r}", field=f"matrix.{key}")
+
+
+def _route(engine: str, domain: DomainSurface, params: Mapping[str, Any]) -> str:
+    if engine == "csg":
+        return "csg"
+    route = str(params.get("route", "auto"))
+    if route == "auto":
+        return "embed" if domain.is_box else "trim"
+    if route not in ("embed", "trim"):
+        raise InputError(f"route must be auto, embed or trim, got {route!r}", field="matrix.route")
+    return route
+
+
+def matrix_mesh(
+    tows: Sequence[TowMesh],
+    domain: DomainSurface,
+    params: Mapping[str, Any],
+    scratch_dir: Path,
+) -> MatrixMesh:
+    """Mesh the matrix: the domain minus the tows, as C3D10 tets.
+
+    Parameters
+    ----------
+    tows : sequence of TowMesh
+        De-penetrated tow meshes; their skins (exact boundary faces) bound the cavities.
+    domain : DomainSurface
+        Closed outward domain surface (a box or any closed surface).
+    params : mapping
+        The ``matrix`` config slice: ``edge_length`` (absolute target edge, length unit), ``epsilon``
+        (envelope relative to the bounding-box diagonal), ``box_margin`` (relative growth of the box of
+        the trim route), ``engine`` (``"wildmesh"`` or ``"csg"``), ``optimize``, ``remesh`` (required
+        by the trim route), ``tet_tows`` (keep tow-region tets, embed route only), ``max_threads``.
+        Optional keys: ``route`` (``auto``/``embed``/``trim``) picks the wildmesh route, ``auto`` embeds
+        for a box domain and trims otherwise; ``snap_cavities`` (default false) moves cavity nodes onto
+        the tow skins; ``simplify`` (default true) lets fTetWild simplify its input.
+    scratch_dir : Path
+        Parent of fTetWild's per-call temporary directories.
+
+    Returns
+    -------
+    MatrixMesh
+        Positive-volume C3D10 tets; cavity faces per tow (in ``tows`` order); domain faces by side
+        (``x-`` ... ``z+`` for a box, else ``boundary``); report with counts, quality, volumes, times.
+
+    """
+    _check_params(params)
+    start = perf_counter()
+    names = tuple(t.name for t in tows)
+    route = _route(str(params["engine"]), domain, params)
+    if route == "trim" and not params["remesh"]:
+        raise InputError("the trim route needs remesh: the boolean leaves elements unfit for analysis", field="matrix.remesh")
+    if params["tet_tows"] and route != "embed":
+        raise InputError(f"tet_tows needs the embed route (box domain, engine wildmesh), not {route}", field="matrix.tet_tows")
+    skins = [tow_skin(t) for t in tows]
+    clipped = [clip_to_domain(s, domain, t.name) for s, t in zip(skins, tows, strict=True)]
+    t_skins = perf_counter()
+    if route == "embed":
+        points, tets, labels, route_report = route_embed(clipped, domain, params, scratch_dir)
+    elif route == "trim":
+        points, tets, labels, route_report = route_trim(skins, domain, params, scratch_dir)
+    else:
+        points, tets, labels, route_report = route_csg(clipped, domain, params, scratch_dir)
+    t_mesh = perf_counter()
+
+    # owners of the matrix boundary faces
+    if route == "embed":
+        element, face, owner = face_owners_by_neighbour(tets, labels)
+        probe, _ = face_owners_by_probe(points, tets, element, face, clipped, domain)
+        disagree = int(np.count_nonzero(probe != owner))
+        doubtful = 0
+    else:
+        matrix_ids = np.flatnonzero(labels == -1)
+        element, face = boundary_faces(tets[matrix_ids])
+        element = matrix_ids[element]
+        owner, confidence = face_owners_by_probe(points, tets, element, face, clipped, domain)
+        disagree = 0
+        doubtful = int(np.count_nonzero(confidence < 0.5))
+    _, normals, _ = face_geometry(points, tets, element, face)
+    on_domain = owner == -1
+    side = box_sides(normals) if domain.is_box else np.zeros(len(owner), dtype=np.int64)
+    keep_tets = np.ones(len(tets), dtype=bool) if params["tet_tows"] else labels == -1
+    kept = np.flatnonzero(keep_tets)
+    position = np.cumsum(keep_tets) - 1  # id of a kept tet within tets[kept]
+    if params["tet_tows"]:  # the embed mesh fills the domain: its outer faces are the domain faces
+        snap_e, snap_f = boundary_faces(tets[kept])
+        snap_side = box_sides(face_geometry(points, tets[kept], snap_e, snap_f)[1])
+    else:
+        snap_e, snap_f, snap_side = position[element[on_domain]], face[on_domain], side[on_domain]
+    skin_report: dict[str, Any] = {}
+    if params.get("snap_cavities", False):
+        cav = ~on_domain
+        limit = 2.0 * float(params["epsilon"]) * float(np.linalg.norm(np.ptp(domain.bounds, axis=0)))
+        points, skin_report = snap_to_skins(points, tets[kept], position[element[cav]], face[cav], owner[cav], clipped, limit)
+    points, snap_report = snap_to_domain(points, tets[kept], snap_e, snap_f, snap_side, domain)
+    t_faces = perf_counter()
+
+    # compact, quadratic, split matrix / tow regions
+    used, inverse = np.unique(tets[kept], return_inverse=True)
+    nodes, tets10 = quadratic_tets(points[used], inverse.reshape(-1, 4))
+    is_matrix = labels[kept] == -1
+    matrix_index = np.full(len(tets), -1, dtype=np.int64)
+    matrix_index[kept[is_matrix]] = np.arange(int(is_matrix.sum()))
+    matrix_tets = tets10[is_matrix]
+    volumes = tet_volumes(nodes, matrix_tets)
+    if len(volumes) and volumes.min() <= 0:
+        raise MeshQualityError(f"{int((volumes <= 0).sum())} matrix tets have non-positive volume (min {volumes.min():.3e})")
+
+    cav_e, cav_f = [], []
+    for i in range(len(tows)):
+        rows = np.flatnonzero(owner == i)
+        cav_e.append(matrix_index[element[rows]])
+        cav_f.append(face[rows])
+    cavity_element, cavity_offsets = ragged_join(cav_e, np.int64)
+    cavity_face, _ = ragged_join(cav_f, np.int64)
+    if domain.is_box:
+        sides = BOX_SIDES
+        groups = [np.flatnonzero(on_domain & (side == k)) for k in range(6)]
+    else:
+        sides = ("boundary",)
+        groups = [np.flatnonzero(on_domain)]
+    boundary_element, boundary_offsets = ragged_join([matrix_index[element[g]] for g in groups], np.int64)
+    boundary_face, _ = ragged_join([face[g] for g in groups], np.int64)
+
+    tow_region_tets = tets10[~is_matrix] if params["tet_tows"] else np.zeros((0, 10), dtype=np.int64)
+    tow_region_id = labels[kept[~is_matrix]] if params["tet_tows"] else np.zeros(0, dtype=np.int64)
+    tow_volumes = [surface_volume(s) for s in clipped]
+    matrix_volume = float(volumes.sum())
+    domain_volume = domain.volume
+    _, _, areas = face_geometry(nodes, matrix_tets, cavity_element, cavity_face)
+    report: dict[str, Any] = {
+        **route_report,
+        **quality_report(nodes, matrix_tets),
+        **snap_report,
+        **skin_report,
+        "engine": str(params["engine"]),
+        "nodes": len(nodes),
+        "matrix_volume": matrix_volume,
+        "tow_volumes": dict(zip(names, tow_volumes, strict=True)),
+        "domain_volume": domain_volume,
+        "volume_balance": (matrix_volume + sum(tow_volumes) - domain_volume) / domain_volume,
+        "cavity_area": {n: float(areas[cavity_offsets[i] : cavity_offsets[i + 1]].sum()) for i, n in enumerate(names)},
+        "clipped_skin_area": {n: surface_area(s) for n, s in zip(names, clipped, strict=True)},
+        "owner_probe_disagreements": disagree,
+        "owner_doubtful_faces": doubtful,
+        "tow_region_tets": len(tow_region_tets),
+        "time_skins_s": t_skins - start,
+        "time_mesh_s": t_mesh - t_skins,
+        "time_faces_s": t_faces - t_mesh,
+        "time_total_s": perf_counter() - start,
+    }
+    return MatrixMesh(
+        nodes=nodes,
+        tets=matrix_tets,
+        cavity_tows=names,
+        cavity_element=cavity_element,
+        cavity_face=cavity_face,
+        cavity_offsets=cavity_offsets,
+        boundary_sides=sides,
+        boundary_element=boundary_element,
+        boundary_face=boundary_face,
+        boundary_offsets=boundary_offsets,
+        tow_region_tets=tow_region_tets,
+        tow_region_id=tow_region_id,
+        report=report,
+    )
+

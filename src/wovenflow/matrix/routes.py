@@ -1,0 +1,137 @@
+"""The three ways to get a labelled tet mesh of the domain from the tow skins.
+
+Each route returns ``(points (n, 3), tets (m, 4) positive, labels (m,))`` with ``labels`` -1 for matrix
+and ``i`` for tow ``i``, plus a dict of timings and counts.
+
+``embed``  fTetWild on the domain surface + the tow skins clipped to it: the domain faces are tracked
+           in the envelope (no trim needed), the tow regions come out as labelled tets.
+``trim``   the paper's route: fTetWild on a box grown from the domain + the skins, winding split, a
+           manifold3d intersection of the matrix surface with the domain, then fTetWild again on the
+           trimmed surface (the remesh). Only matrix tets come out.
+``csg``    fTetWild's CSG mode on (domain minus the union of the tows). Only matrix tets come out.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from time import perf_counter
+from typing import Any
+
+import numpy as np
+
+from wovenflow.data.elements import TET4_FACES
+from wovenflow.data.surfaces import DomainSurface
+from wovenflow.engines.manifold import intersect_meshes
+from wovenflow.engines.tetwild import tetrahedralize, tetrahedralize_csg
+from wovenflow.errors import GeometryError
+from wovenflow.matrix.faces import boundary_faces
+from wovenflow.matrix.skins import Skin, soup
+from wovenflow.matrix.split import label_points
+
+__all__ = ["Labelled", "route_csg", "route_embed", "route_trim"]
+
+Labelled = tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]
+
+
+def _tetwild(vertices: np.ndarray, faces: np.ndarray, params: Any, scratch: Path, **extra: Any) -> tuple[np.ndarray, np.ndarray]:
+    return tetrahedralize(
+        vertices,
+        faces,
+        edge_length=float(params["edge_length"]),
+        epsilon=float(params["epsilon"]),
+        optimize=bool(params["optimize"]),
+        simplify=bool(params.get("simplify", True)),
+        num_threads=int(params["max_threads"]),
+        scratch_dir=scratch,
+        **extra,
+    )
+
+
+def _centroids(points: np.ndarray, tets: np.ndarray) -> np.ndarray:
+    return points[tets[:, :4]].mean(axis=1)
+
+
+def route_embed(clipped: Sequence[Skin], domain: DomainSurface, params: Any, scratch: Path) -> Labelled:
+    """Run fTetWild on (domain surface + clipped skins), then the winding-number split."""
+    vertices, faces, _ = soup([(domain.vertices, domain.faces), *clipped])
+    t0 = perf_counter()
+    points, tets = _tetwild(vertices, faces, params, scratch)
+    t1 = perf_counter()
+    labels = label_points(_centroids(points, tets), clipped)
+    t2 = perf_counter()
+    return points, tets, labels, {
+        "route": "embed",
+        "input_triangles": len(faces),
+        "tetwild_tets": len(tets),
+        "time_tetwild_s": t1 - t0,
+        "time_split_s": t2 - t1,
+    }
+
+
+def grown_box(domain: DomainSurface, margin: float) -> DomainSurface:
+    """Return the domain's bounding box grown by ``margin`` times its diagonal on every side."""
+    lo, hi = domain.bounds
+    pad = float(margin) * float(np.linalg.norm(hi - lo))
+    return DomainSurface.from_box(lo - pad, hi + pad, source="grown box")
+
+
+def _matrix_surface(points: np.ndarray, tets: np.ndarray) -> Skin:
+    element, face = boundary_faces(tets)
+    triangles = np.take_along_axis(tets[element, :4], TET4_FACES[face], axis=1)
+    used, inverse = np.unique(triangles, return_inverse=True)
+    return points[used], inverse.reshape(-1, 3).astype(np.int64)
+
+
+def route_trim(skins: Sequence[Skin], domain: DomainSurface, params: Any, scratch: Path) -> Labelled:
+    """Run the paper's route: grown box + skins, split, boolean trim to the domain, remesh."""
+    box = grown_box(domain, float(params["box_margin"]))
+    inside_box = []
+    for v, f in skins:
+        lo, hi = box.box
+        inside_box.append((v, f) if np.all((v >= lo) & (v <= hi)) else intersect_meshes((v, f), (box.vertices, box.faces), what="tow skin"))
+    vertices, faces, _ = soup([(box.vertices, box.faces), *inside_box])
+    t0 = perf_counter()
+    points, tets = _tetwild(vertices, faces, params, scratch)
+    t1 = perf_counter()
+    labels = label_points(_centroids(points, tets), inside_box)
+    t2 = perf_counter()
+    surface = _matrix_surface(points, tets[labels == -1])
+    try:
+        trimmed = intersect_meshes(surface, (domain.vertices, domain.faces), what="matrix surface")
+    except GeometryError as exc:
+        raise GeometryError(f"the boolean trim of the matrix to the domain failed: {exc}", where="matrix") from exc
+    t3 = perf_counter()
+    points2, tets2 = _tetwild(trimmed[0], trimmed[1], params, scratch)
+    t4 = perf_counter()
+    return points2, tets2, np.full(len(tets2), -1, dtype=np.int64), {
+        "route": "trim",
+        "input_triangles": len(faces),
+        "tetwild_tets": len(tets),
+        "trimmed_triangles": len(trimmed[1]),
+        "remesh_tets": len(tets2),
+        "time_tetwild_s": t1 - t0,
+        "time_split_s": t2 - t1,
+        "time_trim_s": t3 - t2,
+        "time_remesh_s": t4 - t3,
+    }
+
+
+def route_csg(clipped: Sequence[Skin], domain: DomainSurface, params: Any, scratch: Path) -> Labelled:
+    """Run fTetWild CSG: domain minus the union of the (clipped) tow skins."""
+    t0 = perf_counter()
+    points, tets = tetrahedralize_csg(
+        (domain.vertices, domain.faces),
+        list(clipped),
+        edge_length=float(params["edge_length"]),
+        epsilon=float(params["epsilon"]),
+        num_threads=int(params["max_threads"]),
+        scratch_dir=scratch,
+    )
+    t1 = perf_counter()
+    return points, tets, np.full(len(tets), -1, dtype=np.int64), {
+        "route": "csg",
+        "input_triangles": len(domain.faces) + sum(len(f) for _, f in clipped),
+        "tetwild_tets": len(tets),
+        "time_tetwild_s": t1 - t0,
+    }

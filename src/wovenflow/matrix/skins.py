@@ -1,0 +1,66 @@
+"""Tow skins as closed triangle meshes, clipped to the domain, and their superposition (a soup)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from wovenflow.data.surfaces import DomainSurface
+from wovenflow.data.towmesh import TowMesh
+from wovenflow.engines.manifold import intersect_meshes
+from wovenflow.errors import GeometryError
+
+__all__ = ["Skin", "clip_to_domain", "soup", "surface_area", "surface_volume", "tow_skin"]
+
+#: ``(vertices (n, 3) float64, triangles (m, 3) int64)``, outward.
+Skin = tuple[np.ndarray, np.ndarray]
+
+
+def tow_skin(tow: TowMesh) -> Skin:
+    """Return the outward triangulated skin of ``tow`` with only the nodes it uses (closed for a valid tow)."""
+    triangles, _ = tow.skin_triangles()
+    used, inverse = np.unique(triangles, return_inverse=True)
+    return np.asarray(tow.nodes[used], dtype=np.float64), inverse.reshape(-1, 3).astype(np.int64)
+
+
+def surface_volume(skin: Skin) -> float:
+    """Enclosed volume of a closed outward surface (divergence theorem)."""
+    p = skin[0][skin[1]]
+    return float(np.einsum("ij,ij->i", p[:, 0], np.cross(p[:, 1], p[:, 2])).sum() / 6.0)
+
+
+def surface_area(skin: Skin) -> float:
+    """Total triangle area."""
+    p = skin[0][skin[1]]
+    return float(0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum())
+
+
+def clip_to_domain(skin: Skin, domain: DomainSurface, name: str = "") -> Skin:
+    """Intersect a closed tow skin with the domain (manifold3d boolean).
+
+    A skin inside a box domain is returned unchanged (exact vertices). Raises :class:`GeometryError` when the tow lies outside the domain.
+    """
+    vertices, _ = skin
+    if domain.is_box:
+        lo, hi = domain.box
+        if np.all(vertices >= lo) and np.all(vertices <= hi):
+            return skin
+    try:
+        clipped = intersect_meshes(skin, (domain.vertices, domain.faces), what=f"tow {name} skin")
+    except GeometryError as exc:
+        raise GeometryError(f"cannot clip the tow skin to the domain: {exc}", tow=name) from exc
+    if not len(clipped[1]):
+        raise GeometryError("the tow lies outside the domain", tow=name)
+    return clipped
+
+
+def soup(skins: Sequence[Skin]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Superimpose skins: ``(vertices, triangles, owner (m,) int64 index of the skin of each triangle)``."""
+    if not skins:
+        return np.zeros((0, 3)), np.zeros((0, 3), dtype=np.int64), np.zeros(0, dtype=np.int64)
+    offsets = np.cumsum([0] + [len(v) for v, _ in skins])
+    vertices = np.concatenate([v for v, _ in skins])
+    triangles = np.concatenate([f + offsets[i] for i, (_, f) in enumerate(skins)])
+    owner = np.concatenate([np.full(len(f), i, dtype=np.int64) for i, (_, f) in enumerate(skins)])
+    return vertices, triangles.astype(np.int64), owner
