@@ -3,7 +3,7 @@
 Two variants are built:
 
 * cohesive deck (Abaqus/CompDam): slave = the outer cohesive nodes of a patch; master = the matrix cavity
-  faces (tow/matrix) or the partner tow's continuum skin faces that face this tow (tow/tow). Every tow has
+  faces (tow/matrix) or the partner tow's continuum skin (tow/tow). Every tow has
   its own layer, so a touching pair gives two ties.
 * cohesive-free deck (CalculiX): the tow skin is tied directly to the cavity or to the partner's skin,
   one tie per touching pair, the side with the finer node spacing as slave (half the edge for the
@@ -59,17 +59,17 @@ def cohesive_master(skins: Sequence[TowSkin], tow: int, partner: int, matrix: Ma
                     names: Sequence[str]) -> tuple[np.ndarray, np.ndarray, bool]:
     """Master surface ``(elements, faces, exact)`` of the patch of ``tow`` facing ``partner``.
 
-    ``exact`` is False when the partner does not list ``tow`` among its touching tows and its whole
-    non-boundary skin is used instead (the solver then finds the near faces).
+    Tow/matrix: the matrix cavity of ``tow``. Tow/tow: the partner's whole continuum skin (not on the
+    domain boundary), so that the rim of a touch patch, which may reach past the partner's own patch, is
+    still tied (the solver ties each slave to its nearest master face). ``exact`` is False when the
+    partner does not list ``tow`` among its touching tows.
     """
     if partner < 0:
         elements, faces = matrix.cavity(names[tow])
         return elements.astype(np.int64), faces.astype(np.int64), True
     other = skins[partner]
-    rows = other.rows_facing(tow)
-    exact = len(rows) > 0
-    if not exact:
-        rows = np.flatnonzero(~other.on_boundary)
+    exact = len(other.rows_facing(tow)) > 0
+    rows = np.flatnonzero(~other.on_boundary)
     return other.element[rows], other.face[rows], exact
 
 
@@ -78,18 +78,19 @@ def ccx_ties(skins: Sequence[TowSkin], matrix: MatrixMesh, names: Sequence[str],
     raw: list[Tie] = []
     for skin in skins:
         for partner in sorted({int(p) for p in skin.partner[~skin.on_boundary] if p > skin.tow}):
+            other = skins[partner]
             rows_a = skin.rows_facing(partner)
-            rows_b = skins[partner].rows_facing(skin.tow)
+            rows_b = other.rows_facing(skin.tow)
             qa, ta, _, _ = skin.polygons(rows_a)
-            if not len(rows_b):
-                rows_b = np.flatnonzero(~skins[partner].on_boundary)
-            qb, tb, _, _ = skins[partner].polygons(rows_b)
+            qb, tb, _, _ = other.polygons(rows_b if len(rows_b) else np.flatnonzero(~other.on_boundary))
+            # slave: one side's touch patch; master: the other tow's whole skin (the solver picks the
+            # near faces, so patch borders that reach past the partner's patch are still tied)
             if mean_edge(points, [qa, ta]) <= mean_edge(points, [qb, tb]):
-                raw.append((skin.tow, partner, skin.face_nodes(rows_a), skins[partner].element[rows_b],
-                            skins[partner].face[rows_b], 1))
+                whole = np.flatnonzero(~other.on_boundary)
+                raw.append((skin.tow, partner, skin.face_nodes(rows_a), other.element[whole], other.face[whole], 1))
             else:
-                raw.append((skin.tow, partner, skins[partner].face_nodes(rows_b), skin.element[rows_a],
-                            skin.face[rows_a], 0))
+                whole = np.flatnonzero(~skin.on_boundary)
+                raw.append((skin.tow, partner, other.face_nodes(rows_b), skin.element[whole], skin.face[whole], 0))
     for skin in skins:
         rows = skin.rows_facing(-1)
         if not len(rows):
@@ -102,7 +103,10 @@ def ccx_ties(skins: Sequence[TowSkin], matrix: MatrixMesh, names: Sequence[str],
         if mean_edge(points, [q, t]) < 0.5 * mean_edge(points, [corners]):
             raw.append((skin.tow, -1, skin.face_nodes(rows), elements, faces, 1))
         else:
-            raw.append((skin.tow, -1, np.unique(all_nodes), skin.element[rows], skin.face[rows], 0))
+            # the cavity may also wrap the tow's touch patches (a matrix sliver between touching tows):
+            # tie its nodes to the tow's whole skin
+            whole = np.flatnonzero(~skin.on_boundary)
+            raw.append((skin.tow, -1, np.unique(all_nodes), skin.element[whole], skin.face[whole], 0))
     used: set[int] = set()
     ties: list[Tie] = []
     for tow, partner, slaves, elements, faces, slave_is_tow in raw:

@@ -55,7 +55,7 @@ def _place(values: Mapping[str, float], material: str) -> list[float | None]:
 
 def compdam_tow_constants(tow: Mapping[str, Any], thickness: float) -> list[float | None]:
     """The 40 CompDam constants of the tow material (None = blank) for the enabled damage modes."""
-    modes = tow["damage_modes"]
+    modes = {"matrix": True, "fiber_tension": True, "fiber_compression": False, **dict(tow["damage_modes"])}
     flags = f"{1 if modes['matrix'] else 0}0{1 if modes['fiber_tension'] else 0}{1 if modes['fiber_compression'] else 0}00"
     values: dict[str, float] = {
         "feature_flags": float(int(flags)), "thickness": thickness,
