@@ -45,7 +45,8 @@ def verify_with_calculix(out_dir: Path, *, ccx: str = "ccx", timeout: float = 18
     """Solve ``out_dir/model_ccx.inp`` with CalculiX and report the effective modulus (MPa).
 
     Returns ``modulus``, ``voigt``, ``reuss``, ``direction``, ``strain``, ``reaction_force`` (N), ``area``
-    (mm^2), ``strain_energy_modulus``, ``tow_volume_fraction``, ``seconds``, ``solver``.
+    (mm^2), ``strain_energy_modulus``, ``tow_volume_fraction``, ``seconds``, ``solver``, ``ccx_warnings``
+    and ``untied_slave_nodes`` (tie slaves CalculiX found no master face for within the tolerance).
 
     Raises
     ------
@@ -75,8 +76,9 @@ def verify_with_calculix(out_dir: Path, *, ccx: str = "ccx", timeout: float = 18
             raise EngineError(f"ccx did not finish within {timeout} s") from exc
         dat = Path(tmp) / "model_ccx.dat"
         text = dat.read_text(errors="replace") if dat.is_file() else ""
+        log = run.stdout + run.stderr
         if run.returncode != 0 or "total force" not in text:
-            tail = "\n".join((run.stdout + run.stderr).strip().splitlines()[-15:])
+            tail = "\n".join(log.strip().splitlines()[-15:])
             raise EngineError(f"ccx failed (exit {run.returncode}):\n{tail}")
     seconds = time.perf_counter() - start
     parsed = parse_dat(text)
@@ -92,7 +94,8 @@ def verify_with_calculix(out_dir: Path, *, ccx: str = "ccx", timeout: float = 18
         "strain": strain, "reaction_force": force, "area": area,
         "strain_energy_modulus": None if energy is None else 2.0 * energy / (volume * strain**2),
         "tow_volume_fraction": float(check["tow_volume_fraction"]), "seconds": round(seconds, 3),
-        "solver": check.get("solver"),
+        "solver": check.get("solver"), "ccx_warnings": log.count("*WARNING"),
+        "untied_slave_nodes": log.count("no tied MPC"),
     }
 
 

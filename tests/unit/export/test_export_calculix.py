@@ -28,6 +28,7 @@ def test_fiber_along_load_matches_rule_of_mixtures(tmp_path):
     assert result["modulus"] == pytest.approx(rom, rel=0.02)
     assert result["strain_energy_modulus"] == pytest.approx(result["modulus"], rel=0.005)
     assert result["direction"] == "x" and result["seconds"] > 0
+    assert result["untied_slave_nodes"] == 0
 
 
 def test_fiber_turned_90_degrees_matches_transverse_iso_strain(tmp_path):
