@@ -6,36 +6,12 @@ runs from one tow end to the other; the end points are the centroids of the end 
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
 from wovenflow.errors import GeometryError
 from wovenflow.tows.slicing import Loop, Slicer, plane_basis, points_in_polygon
 
-__all__ = ["EndPlane", "find_end", "initial_centerline", "pick_loop", "resample_polyline", "tangents"]
-
-
-@dataclass(frozen=True)
-class EndPlane:
-    """Where a tow ends.
-
-    Attributes
-    ----------
-    origin, normal : (3,) float64
-        The end plane; ``normal`` points out of the tow.
-    loop : Loop
-        The end profile, lying on the plane.
-    kind : str
-        ``"cap"`` for a flat cap (a tow clipped by the domain) or ``"trimmed"`` for a rounded end cut
-        half an element inside its tip.
-
-    """
-
-    origin: np.ndarray
-    normal: np.ndarray
-    loop: Loop
-    kind: str
+__all__ = ["initial_centerline", "pick_loop", "resample_polyline", "tangents"]
 
 
 def pick_loop(loops: list[Loop], origin: np.ndarray, normal: np.ndarray, predicted: np.ndarray | None) -> Loop | None:
@@ -100,71 +76,3 @@ def initial_centerline(slicer: Slicer, axis: np.ndarray, spacing: float, tow: st
     if len(out) < 2:
         raise GeometryError(f"only {len(out)} section(s) normal to the major axis cut the tow", tow=tow)
     return np.asarray(out)
-
-
-def _cap_plane(slicer: Slicer, end: np.ndarray, tau: np.ndarray, spacing: float) -> tuple[np.ndarray, np.ndarray] | None:
-    """Find the dominant flat patch of outward faces near the tow end ``end``: ``(origin, normal)``.
-
-    Candidates face within 60 degrees of ``tau`` and lie beyond ``end - spacing`` along it; the patch is
-    the largest group of candidates whose normals agree within 2 degrees and whose planes agree within
-    ``1e-3 spacing``. ``None`` when no such patch exists.
-    """
-    tri = slicer.vertices[slicer.faces]
-    fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-    farea = 0.5 * np.linalg.norm(fn, axis=1)
-    unit = fn / np.where(farea[:, None] > 0, 2.0 * farea[:, None], 1.0)
-    fc = tri.mean(axis=1)
-    cand = np.flatnonzero((unit @ tau > 0.5) & ((fc - end) @ tau > -spacing) & (farea > 0))
-    if len(cand) == 0:
-        return None
-    if len(cand) > 2000:
-        cand = cand[np.argsort(-farea[cand])[:2000]]
-    n = unit[cand]
-    w = farea[cand]
-    close = (n @ n.T) > np.cos(np.radians(2.0))
-    offset = np.einsum("ij,ij->i", fc[cand], n)
-    tol = 1e-3 * spacing
-    coplanar = np.abs(offset[:, None] - np.einsum("ij,kj->ik", fc[cand], n)) < tol  # face j on plane of face i
-    group = close & coplanar
-    best = int(np.argmax(group.astype(np.float64) @ w))
-    members = np.flatnonzero(group[best])
-    normal = (n[members] * w[members, None]).sum(axis=0)
-    normal /= np.linalg.norm(normal)
-    origin = (fc[cand][members] * w[members, None]).sum(axis=0) / w[members].sum()
-    dev = np.abs((tri[cand][members].reshape(-1, 3) - origin) @ normal).max()
-    if dev > tol:
-        return None
-    return origin, normal
-
-
-def find_end(slicer: Slicer, end: np.ndarray, inner: np.ndarray, spacing: float, tow: str, label: str) -> EndPlane:
-    """Find the tow end beyond centerline point ``end`` (``inner`` is its neighbour towards the middle).
-
-    A flat cap (see :func:`_cap_plane`) that covers the whole section on its plane gives an end profile
-    on the cap: the surface is cut ``1e-3 spacing`` inside the cap and the loop projected onto it.
-    Otherwise the tow is cut normal to its end direction half an element inside its tip.
-    """
-    tau = end - inner
-    tau = tau / np.linalg.norm(tau)
-    tol = 1e-3 * spacing
-    cap = _cap_plane(slicer, end, tau, spacing)
-    if cap is not None:
-        origin, normal = cap
-        cut = origin - tol * normal
-        loop = pick_loop(slicer.section(cut, normal), cut, normal, end)
-        tri = slicer.vertices[slicer.faces]
-        fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-        on_cap = (np.abs((tri.reshape(-1, 3) - origin) @ normal).reshape(-1, 3).max(axis=1) < tol)
-        cap_area = 0.5 * float(np.linalg.norm(fn[on_cap], axis=1).sum())
-        if loop is not None and cap_area > 0.9 * loop.area:
-            pts = loop.points - np.outer((loop.points - origin) @ normal, normal)
-            e1, e2 = plane_basis(normal)
-            uv = np.stack([(pts - origin) @ e1, (pts - origin) @ e2], axis=1)
-            centroid = loop.centroid - ((loop.centroid - origin) @ normal) * normal
-            return EndPlane(origin, normal, Loop(pts, loop.area, centroid, uv, loop.tube_axis, loop.axis_ratio), "cap")
-    tip = float(((slicer.vertices - end) @ tau).max())
-    origin = end + max(tip - 0.5 * spacing, 0.0) * tau
-    loop = pick_loop(slicer.section(origin, tau), origin, tau, end)
-    if loop is None:
-        raise GeometryError("no section near the tow end", tow=tow, where=label)
-    return EndPlane(origin, tau, loop, "trimmed")

@@ -18,7 +18,8 @@ from wovenflow.data.arrays import ragged_join
 from wovenflow.data.profiles import TowProfiles
 from wovenflow.data.surfaces import TowSurface
 from wovenflow.errors import GeometryError, InputError
-from wovenflow.tows.centerline import find_end, initial_centerline, pick_loop, resample_polyline, tangents
+from wovenflow.tows.centerline import initial_centerline, pick_loop, resample_polyline, tangents
+from wovenflow.tows.ends import EndPlane, find_end, flat_patches
 from wovenflow.tows.frames import profile_frames
 from wovenflow.tows.slicing import Loop, Slicer
 
@@ -29,10 +30,16 @@ def _param(params: Mapping[str, Any], name: str, default: Any) -> Any:
     return params.get(name, default)
 
 
-def _between(points: np.ndarray, start: Any, stop: Any) -> np.ndarray:
-    """Keep the points strictly inside the two end planes."""
-    inside = ((points - start.origin) @ start.normal < 0) & ((points - stop.origin) @ stop.normal < 0)
-    return points[inside]
+def _between(points: np.ndarray, start: EndPlane, stop: EndPlane) -> np.ndarray:
+    """Keep the points inside both end planes and beyond each end profile's reach from its centroid.
+
+    Sections normal to the major axis near an oblique cap are spoiled by the cap.
+    """
+    keep = ((points - start.origin) @ start.normal < 0) & ((points - stop.origin) @ stop.normal < 0)
+    for end in (start, stop):
+        reach = float(np.linalg.norm(end.loop.points - end.loop.centroid, axis=1).max())
+        keep &= np.linalg.norm(points - end.loop.centroid, axis=1) > reach
+    return points[keep]
 
 
 def _slice_interior(
@@ -87,6 +94,35 @@ def _realign(
     return out, normals, changed
 
 
+def _refine(
+    slicer: Slicer, line: np.ndarray, start: EndPlane, stop: EndPlane, h: float, iterations: int, tolerance: float,
+    name: str,
+) -> tuple[np.ndarray, np.ndarray, list[Loop], np.ndarray, list[float], bool]:
+    """Re-slice normal to the current centerline, resampled at ``h``, until the centroids stop moving.
+
+    Returns the resampled points and normals of the last pass, its interior loops, the new centerline
+    (loop centroids, ends included), the max centroid move of each pass and whether it converged.
+    """
+    history: list[float] = []
+    segments = 0
+    points, normals, loops = line, tangents(line), []
+    for _ in range(max(iterations, 1)):
+        length = float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
+        new_segments = max(1, round(length / h))
+        points = resample_polyline(line, new_segments + 1)
+        normals = tangents(points)
+        loops = _slice_interior(slicer, points, normals, name)
+        new_line = np.concatenate([[start.loop.centroid], [lp.centroid for lp in loops], [stop.loop.centroid]])
+        move = float(np.linalg.norm(new_line - points, axis=1).max())
+        history.append(move)
+        same = new_segments == segments
+        segments = new_segments
+        line = new_line
+        if same and move < tolerance:
+            return points, normals, loops, line, history, True
+    return points, normals, loops, line, history, False
+
+
 def tow_profiles(surface: TowSurface, params: Mapping[str, Any]) -> TowProfiles:
     """Profiles of one tow, spaced by the fiber-direction element size.
 
@@ -122,30 +158,24 @@ def tow_profiles(surface: TowSurface, params: Mapping[str, Any]) -> TowProfiles:
     tolerance = float(_param(params, "centerline_tolerance", 0.05)) * h
     slicer = Slicer(surface.vertices, surface.faces)
     first = initial_centerline(slicer, surface.major_axis, h, name)
-    start = find_end(slicer, first[0], first[1], h, name, "start")
-    stop = find_end(slicer, first[-1], first[-2], h, name, "end")
+    patches = flat_patches(slicer, h)
+    middle = first[len(first) // 2]
+    length0 = float(np.linalg.norm(np.diff(first, axis=0), axis=1).sum()) + h
+    section_area = abs(surface.volume) / max(length0, h)
+    start = find_end(slicer, patches, first[0], first[1], middle, h, section_area, name, "start")
+    stop = find_end(slicer, patches, first[-1], first[-2], middle, h, section_area, name, "end")
     line = np.concatenate([[start.loop.centroid], _between(first, start, stop), [stop.loop.centroid]])
-    history: list[float] = []
-    converged = False
-    loops: list[Loop] = []
-    points = line
-    normals = tangents(line)
-    segments = 0
-    for _ in range(max(iterations, 1)):
-        length = float(np.linalg.norm(np.diff(line, axis=0), axis=1).sum())
-        new_segments = max(1, round(length / h))
-        points = resample_polyline(line, new_segments + 1)
-        normals = tangents(points)
-        loops = _slice_interior(slicer, points, normals, name)
-        new_line = np.concatenate([[start.loop.centroid], [lp.centroid for lp in loops], [stop.loop.centroid]])
-        move = float(np.linalg.norm(new_line - points, axis=1).max())
-        history.append(move)
-        same = new_segments == segments
-        segments = new_segments
-        line = new_line
-        if same and move < tolerance:
-            converged = True
-            break
+    points, normals, loops, line, history, converged = _refine(slicer, line, start, stop, h, iterations, tolerance, name)
+    if "trimmed" in (start.kind, stop.kind):
+        # a rounded end: look again along the refined centerline, whose end direction is better
+        middle = line[len(line) // 2]
+        if start.kind == "trimmed":
+            start = find_end(slicer, [], line[1], line[2], middle, h, section_area, name, "start")
+        if stop.kind == "trimmed":
+            stop = find_end(slicer, [], line[-2], line[-3], middle, h, section_area, name, "end")
+        line = np.concatenate([[start.loop.centroid], _between(line[1:-1], start, stop), [stop.loop.centroid]])
+        points, normals, loops, line, more, converged = _refine(slicer, line, start, stop, h, iterations, tolerance, name)
+        history += more
     loops, normals, realigned = _realign(slicer, points, normals, loops)
     all_loops = [start.loop, *loops, stop.loop]
     centroids = np.array([lp.centroid for lp in all_loops])

@@ -1,0 +1,106 @@
+"""Centerline, profile planes and material frames on analytic tows."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import cKDTree
+
+from wovenflow.data.surfaces import TowSurface
+from wovenflow.errors import InputError
+from wovenflow.geometry.sweep import ellipse_section, sweep_rings
+from wovenflow.geometry.tube import tube_mesh
+from wovenflow.testing.geometries import elliptic_tube, s_binder_path, swept_tow
+from wovenflow.tows.profiles import tow_profiles
+from wovenflow.tows.slicing import Slicer
+
+from .conftest import PARAMS, S_BINDER, fine_s_binder, s_path
+
+H = PARAMS["fiber_element_size"]
+
+
+def test_straight_tow_profiles_on_the_axis_and_the_caps():
+    tow = elliptic_tube(0.5, 0.1, 3.0, n_around=64, n_along=4)
+    pr = tow_profiles(tow, PARAMS)
+    assert len(pr.centroids) == round(3.0 / H) + 1
+    assert np.allclose(pr.centroids[:, 1:], 0.0, atol=1e-9)
+    assert pr.centroids[0, 0] == pytest.approx(-1.5, abs=1e-12)
+    assert pr.centroids[-1, 0] == pytest.approx(1.5, abs=1e-12)
+    assert np.allclose(np.diff(pr.centroids[:, 0]), H, rtol=1e-6)
+    assert np.allclose(pr.axes, np.eye(3), atol=1e-9)  # axis 2 = +y (width), axis 3 = +z
+    assert pr.report["ends"] == ["cap", "cap"]
+    assert pr.report["centerline_converged"]
+    for k in (0, len(pr.centroids) - 1):
+        assert np.allclose(pr.loop(k)[:, 0], pr.centroids[k, 0], atol=1e-12)  # end profiles on the caps
+    areas = [abs(0.5 * np.sum(lp[:, 1] * np.roll(lp[:, 2], -1) - np.roll(lp[:, 1], -1) * lp[:, 2]))
+             for lp in (pr.loop(k) for k in range(len(pr.centroids)))]
+    assert np.allclose(areas, tow.volume / 3.0, rtol=1e-9)
+
+
+def test_oblique_cap_end_profile_lies_on_the_cap():
+    # a straight tow clipped by a plane at 30 degrees to its cross section
+    path = np.stack([np.linspace(-1.0, 1.0, 6), np.zeros(6), np.zeros(6)], axis=1)
+    rings = sweep_rings(path, ellipse_section(0.4, 0.1, 64), np.array([0.0, 0.0, 1.0]))
+    slope = np.tan(np.radians(30.0))
+    rings[-1, :, 0] = 1.0 + slope * rings[-1, :, 1]
+    vertices, faces = tube_mesh(rings)
+    tow = TowSurface("oblique", "warp", vertices, faces, np.array([1.0, 0, 0]))
+    pr = tow_profiles(tow, PARAMS)
+    last = pr.loop(len(pr.centroids) - 1)
+    assert np.abs(last[:, 0] - (1.0 + slope * last[:, 1])).max() < 1e-9
+    assert pr.centroids[-1, 0] == pytest.approx(1.0, abs=1e-9)
+    assert np.allclose(pr.axes[:, 0], [1, 0, 0], atol=1e-3)  # the fibers still run along x
+    assert pr.report["ends"] == ["cap", "cap"]
+
+
+def test_binder_centerline_converges_onto_the_s_path():
+    tow = fine_s_binder()
+    pr = tow_profiles(tow, PARAMS)
+    assert pr.report["centerline_converged"]
+    moves = pr.report["centerline_moves"]
+    assert moves[-1] < PARAMS.get("centerline_tolerance", 0.05) * H
+    dist = cKDTree(s_path()).query(pr.centroids)[0]
+    assert dist.max() < 0.01 * S_BINDER["width"]
+    length = pr.report["centerline_length"]
+    spacing = np.linalg.norm(np.diff(pr.centroids, axis=0), axis=1)
+    assert spacing.max() / spacing.min() < 1.1
+    assert len(spacing) == round(length / H)
+    # frames are right-handed and orthonormal
+    r = pr.axes
+    assert np.allclose(np.einsum("pij,pkj->pik", r, r), np.eye(3), atol=1e-9)
+    assert np.linalg.det(r).min() > 0
+
+
+def channel_binder_path() -> np.ndarray:
+    """Top run, down, bottom run, up, top run: planes normal to a vertical leg also cut the other leg."""
+    r, height, straight = 0.4, 1.6, 0.6
+    down = s_binder_path(height, r, straight, n_arc=33)
+    up = down.copy()
+    up[:, 2] = height - up[:, 2]
+    up[:, 0] += 2 * r + 2 * straight
+    return np.concatenate([down, up[1:]])
+
+
+def test_profile_planes_pick_the_loop_of_the_tow_not_the_other_leg():
+    path = channel_binder_path()
+    tow = swept_tow(path, 0.4, 0.1, n_around=32, shape="lenticular", name="binder", role="binder",
+                    major_axis=np.array([1.0, 0.0, 0.0]))
+    slicer = Slicer(tow.vertices, tow.faces)
+    mid_leg = np.array([0.4, 0.0, 0.8])
+    assert len(slicer.section(mid_leg, np.array([0.0, 0.0, 1.0]))) == 2  # both legs are cut
+    pr = tow_profiles(tow, PARAMS)
+    assert pr.report["centerline_converged"]
+    seg = np.linalg.norm(np.diff(path, axis=0), axis=1)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    dense = np.stack([np.interp(np.linspace(0, s[-1], 20001), s, path[:, j]) for j in range(3)], axis=1)
+    assert cKDTree(dense).query(pr.centroids)[0].max() < 0.01
+    spacing = np.linalg.norm(np.diff(pr.centroids, axis=0), axis=1)
+    assert spacing.max() < 1.1 * H
+    assert pr.report["centerline_length"] == pytest.approx(s[-1], rel=0.02)
+
+
+def test_bad_element_size_is_an_input_error():
+    tow = elliptic_tube(0.5, 0.1, 1.0)
+    with pytest.raises(InputError) as err:
+        tow_profiles(tow, {**PARAMS, "fiber_element_size": 0.0})
+    assert err.value.field == "fiber_element_size"
