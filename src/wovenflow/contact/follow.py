@@ -6,7 +6,7 @@ import numpy as np
 import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 
-__all__ = ["harmonic_extension", "mesh_edges"]
+__all__ = ["fiber_alignment", "harmonic_extension", "mesh_edges"]
 
 #: The 12 edges of a C3D8 hexahedron and the 9 of a C3D6 wedge (local node pairs).
 _HEX_EDGES = np.array(
@@ -23,7 +23,32 @@ def mesh_edges(hexahedra: np.ndarray, wedges: np.ndarray) -> np.ndarray:
     return np.unique(edges, axis=0)
 
 
-def harmonic_extension(n: int, edges: np.ndarray, fixed: np.ndarray, fixed_values: np.ndarray) -> np.ndarray:
+def fiber_alignment(
+    nodes: np.ndarray, hexahedra: np.ndarray, wedges: np.ndarray, fibers: np.ndarray, edges: np.ndarray
+) -> np.ndarray:
+    """(e,) float64 in [0, 1]: largest |cos| between each edge and the fiber axis of an element holding it.
+
+    ``fibers`` (h + w, 3) are the elements' material axes 1; ``edges`` come from :func:`mesh_edges`.
+    """
+    width = len(nodes)
+    codes = edges[:, 0] * width + edges[:, 1]
+    align = np.zeros(len(edges))
+    for conn, table, offset in ((hexahedra, _HEX_EDGES, 0), (wedges, _WEDGE_EDGES, len(hexahedra))):
+        if len(conn) == 0:
+            continue
+        pairs = np.sort(conn[:, table], axis=2)  # (m, k, 2)
+        vec = nodes[pairs[..., 1]] - nodes[pairs[..., 0]]
+        length = np.maximum(np.linalg.norm(vec, axis=2), np.finfo(float).tiny)
+        fiber = fibers[offset : offset + len(conn)]
+        cos = np.abs(np.einsum("mkj,mj->mk", vec, fiber)) / length
+        where = np.searchsorted(codes, (pairs[..., 0] * width + pairs[..., 1]).ravel())
+        np.maximum.at(align, where, cos.ravel())
+    return align
+
+
+def harmonic_extension(
+    n: int, edges: np.ndarray, fixed: np.ndarray, fixed_values: np.ndarray, weights: np.ndarray | None = None
+) -> np.ndarray:
     """Extend values given at ``fixed`` nodes to all ``n`` nodes by the graph Laplace equation.
 
     Parameters
@@ -31,7 +56,10 @@ def harmonic_extension(n: int, edges: np.ndarray, fixed: np.ndarray, fixed_value
     n : int
         Number of nodes.
     edges : (e, 2) int64
-        Undirected edges (uniform weights).
+        Undirected edges.
+    weights : (e,) float64, optional
+        Edge weights (uniform by default). Small weights on the edges along the fiber make each section
+        follow its own skin (see :func:`wovenflow.contact.meshes.depenetrate_mesh`).
     fixed : (b,) int64
         Nodes with prescribed values (the skin).
     fixed_values : (b, d) float64
@@ -50,7 +78,7 @@ def harmonic_extension(n: int, edges: np.ndarray, fixed: np.ndarray, fixed_value
     if len(free) == 0 or not np.any(fixed_values):
         return values
     i, j = edges[:, 0], edges[:, 1]
-    ones = np.ones(len(edges))
+    ones = np.ones(len(edges)) if weights is None else np.asarray(weights, dtype=np.float64)
     adjacency = sp.coo_matrix((np.concatenate([ones, ones]), (np.concatenate([i, j]), np.concatenate([j, i]))), shape=(n, n)).tocsr()
     degree = np.asarray(adjacency.sum(axis=1)).ravel()
     laplacian = (sp.diags(degree) - adjacency).tocsr()

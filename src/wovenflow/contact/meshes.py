@@ -8,14 +8,17 @@ from typing import Any
 import numpy as np
 
 from wovenflow.contact.depenetrate import skin_moves
-from wovenflow.contact.follow import harmonic_extension, mesh_edges
+from wovenflow.contact.follow import fiber_alignment, harmonic_extension, mesh_edges
 from wovenflow.contact.params import read_params
 from wovenflow.contact.skin import mesh_skin
 from wovenflow.data.elements import hex_corner_jacobians
 from wovenflow.data.towmesh import TowMesh
 from wovenflow.errors import MeshQualityError
 
-__all__ = ["depenetrate_mesh", "inverted_elements", "mesh_volume"]
+__all__ = ["cap_only_nodes", "depenetrate_mesh", "inverted_elements", "mesh_volume"]
+
+#: Weight of mesh edges along the fiber in the interior-follow Laplacian (in-section edges weigh 1).
+_FIBER_EDGE_WEIGHT = 1e-3
 
 
 def mesh_volume(nodes: np.ndarray, mesh: TowMesh) -> float:
@@ -39,6 +42,23 @@ def inverted_elements(nodes: np.ndarray, mesh: TowMesh) -> int:
     return count
 
 
+def cap_only_nodes(mesh: TowMesh) -> np.ndarray:
+    """Ids of skin nodes that lie only on end-cap faces (faces whose normal is along the fiber).
+
+    They follow the interior instead of holding still: an unmoved cap would pin the cap nodes just
+    inside a retreating cap-edge node and invert the elements between them.
+    """
+    triangles, rows = mesh.skin_triangles()
+    p = mesh.nodes[triangles]
+    normal = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    normal /= np.maximum(np.linalg.norm(normal, axis=1, keepdims=True), np.finfo(float).tiny)
+    fiber = mesh.orientations[mesh.skin_element[rows], 0]
+    cap = np.abs(np.einsum("ij,ij->i", normal, fiber)) > 0.9
+    on_cap = np.unique(triangles[cap])
+    on_side = np.unique(triangles[~cap])
+    return np.setdiff1d(on_cap, on_side).astype(np.int64)
+
+
 def depenetrate_mesh(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mapping[str, Any]) -> TowMesh:
     """Move the skin nodes of ``mesh`` that penetrate its neighbours toward its interior.
 
@@ -58,7 +78,9 @@ def depenetrate_mesh(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mappi
         Same connectivity, moved nodes. Skin nodes move by the symmetric pair rule of
         :mod:`wovenflow.contact.pairs` (each tow retreats by about half of each overlap depth, so the
         neighbours' tasks, run on the same inputs, move their side by the other half); interior nodes
-        follow by a harmonic extension of the skin displacement. ``report["depenetration"]`` holds nodes
+        follow by a harmonic extension of the skin displacement that couples the sections only weakly
+        (edges along the fiber weigh 1e-3), so each section follows its own skin; end-cap nodes follow
+        the lateral skin and add their own moves. ``report["depenetration"]`` holds nodes
         moved, max/mean displacement, volume change (%), iterations, per-neighbour penetration before and
         after the pair solve.
 
@@ -83,8 +105,18 @@ def depenetrate_mesh(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mappi
         record.update(volume_change_percent=0.0, interior_nodes_moved=0)
         return mesh.with_nodes(np.array(mesh.nodes), {"depenetration": record})
     skin_displacement = moves[:, None] * skin.direction
-    displacement = harmonic_extension(
-        len(mesh.nodes), mesh_edges(mesh.hexahedra, mesh.wedges), skin.ids, skin_displacement
+    edges = mesh_edges(mesh.hexahedra, mesh.wedges)
+    # each section follows its own skin: edges along the fiber barely couple the sections
+    align = fiber_alignment(mesh.nodes, mesh.hexahedra, mesh.wedges, mesh.orientations[:, 0], edges)
+    weights = np.where(align > 0.7, _FIBER_EDGE_WEIGHT, 1.0)
+    # 1) the lateral skin holds its moves, the interior and the end caps follow it; 2) each cap node adds
+    # its own move to what it followed, and the interior follows lateral skin and caps together
+    on_cap = np.isin(skin.ids, cap_only_nodes(mesh))
+    follow = harmonic_extension(len(mesh.nodes), edges, skin.ids[~on_cap], skin_displacement[~on_cap], weights)
+    boundary = skin_displacement.copy()
+    boundary[on_cap] += follow[skin.ids[on_cap]]
+    displacement = follow if not np.any(skin_displacement[on_cap]) else harmonic_extension(
+        len(mesh.nodes), edges, skin.ids, boundary, weights
     )
     nodes = mesh.nodes + displacement
     inverted_before = inverted_elements(mesh.nodes, mesh)

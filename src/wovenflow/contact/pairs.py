@@ -17,8 +17,10 @@ direction), which keeps every pair's separation.
 
 from __future__ import annotations
 
-import itertools
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import partial
+from typing import Any
 
 import numpy as np
 
@@ -46,13 +48,20 @@ def boxes_overlap(a: np.ndarray, b: np.ndarray, grow: float) -> bool:
     return bool(np.all(a[0] - grow <= b[1] + grow) and np.all(b[0] - grow <= a[1] + grow))
 
 
-def signed_distances(points: np.ndarray, vertices: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """(k,) signed distance of points to a closed outward skin: negative inside (winding > 1/2)."""
+def signed_distances(
+    points: np.ndarray, vertices: np.ndarray, triangles: np.ndarray, nearest: bool = False
+) -> Any:
+    """(k,) signed distance of points to a closed outward skin: negative inside (winding > 1/2).
+
+    With ``nearest=True`` returns ``(signed distance, nearest triangle (k,) int64)``.
+    """
     if len(points) == 0:
-        return np.zeros(0)
-    distance, _, _ = point_mesh_distances(vertices, triangles, points)
+        empty = np.zeros(0)
+        return (empty, np.zeros(0, dtype=np.int64)) if nearest else empty
+    distance, triangle, _ = point_mesh_distances(vertices, triangles, points)
     inside = winding_numbers(vertices, triangles, points) > 0.5
-    return np.where(inside, -distance, distance)
+    sd = np.where(inside, -distance, distance)
+    return (sd, triangle) if nearest else sd
 
 
 def _shortfall(
@@ -62,32 +71,49 @@ def _shortfall(
     other: np.ndarray,
     other_triangles: np.ndarray,
     reach: float,
-) -> np.ndarray:
-    """(s,) signed distance of each sample to the other skin (``+inf`` when out of reach)."""
+) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distance (s,) of each sample to the other skin (``+inf`` out of reach), nearest triangle."""
     samples = np.einsum("sk,skj->sj", weights, points[parents])
     lo = other.min(axis=0) - reach
     hi = other.max(axis=0) + reach
     near = np.flatnonzero(np.all((samples >= lo) & (samples <= hi), axis=1))
     sd = np.full(len(samples), np.inf)
+    tri = np.full(len(samples), -1, dtype=np.int64)
     if len(near):
-        sd[near] = signed_distances(samples[near], other, other_triangles)
-    return sd
+        sd[near], tri[near] = signed_distances(samples[near], other, other_triangles, nearest=True)
+    return sd, tri
 
 
-def _asks(
-    sd: np.ndarray, parents: np.ndarray, weights: np.ndarray, cuts: tuple[int, ...], v: int,
-    target: float, overshoot: float,
-) -> tuple[np.ndarray, int]:
-    """Retreat (v,) asked by the samples of the coarsest level short of ``target``, and that level."""
-    need = np.zeros(v)
-    for level, (a, b) in enumerate(itertools.pairwise(cuts)):
-        short = a + np.flatnonzero(sd[a:b] < target)
-        if len(short):
-            ask = 0.5 * (target - sd[short]) + overshoot
-            amount = np.where(weights[short] > 0.0, ask[:, None], 0.0)
-            np.maximum.at(need, parents[short].ravel(), amount.ravel())
-            return need, level
-    return need, len(cuts) - 1
+def _level_asks(
+    rows: np.ndarray, sd: np.ndarray, tri: np.ndarray, skin: Skin, other: Skin,
+    target: float, overshoot: float, movable: Callable[[np.ndarray], np.ndarray], again: np.ndarray,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Asks of the short samples ``rows`` of one skin: ``(own need (v,), need passed to the other)``.
+
+    A sample with a parent that can still move asks its parents for half the missing separation (all of
+    it when the sample was already short in the previous iteration: the other side did not help). A
+    sample whose parents are all held by their limit passes the whole of it to the corners of the other
+    skin's nearest triangle (the other side yields where this one cannot).
+    """
+    need = np.zeros(len(skin.points))
+    passed = np.zeros(len(other.points))
+    if len(rows) == 0:
+        return need, passed
+    parents = skin.parents[rows]
+    real = skin.weights[rows] > 0.0
+    asked = np.unique(parents[real])
+    can = np.zeros(len(skin.points), dtype=bool)
+    can[asked] = movable(asked)
+    held = ~np.any(can[parents] & real, axis=1)
+    missing = target - sd[rows]
+    share = np.where(again[rows], 1.0, 0.5)
+    amount = np.where(real & ~held[:, None], (share * missing)[:, None] + overshoot, 0.0)
+    np.maximum.at(need, parents.ravel(), amount.ravel())
+    need[~can] = 0.0
+    if held.any():
+        corners = other.triangles[tri[rows[held]]]
+        np.maximum.at(passed, corners.ravel(), np.repeat(missing[held] + overshoot, 3))
+    return need, passed
 
 
 def _crossings(
@@ -112,12 +138,20 @@ class _Limits:
         box = other.bounds
         self.likely = np.all((skin.points >= box[0] - reach) & (skin.points <= box[1] + reach), axis=1)
 
-    def clamp(self, moves: np.ndarray) -> np.ndarray:
-        todo = np.flatnonzero((moves > 0) & np.isnan(self.values))
+    def _ensure(self, ids: np.ndarray) -> None:
+        todo = ids[np.isnan(self.values[ids])]
         if len(todo):
             # one batch for every point near the other tow (each value depends on its point only)
             todo = np.union1d(todo, np.flatnonzero(self.likely & np.isnan(self.values)))
             self.values[todo] = self.skin.limits(todo)
+
+    def movable(self, moves: np.ndarray, ids: np.ndarray) -> np.ndarray:
+        """(k,) bool: which of the points ``ids`` are still below their limit."""
+        self._ensure(ids)
+        return moves[ids] < self.values[ids] * (1.0 - 1e-12)
+
+    def clamp(self, moves: np.ndarray) -> np.ndarray:
+        self._ensure(np.flatnonzero(moves > 0))
         return np.where(moves > 0, np.minimum(moves, self.values), moves)
 
 
@@ -134,30 +168,55 @@ def _solve(x: Skin, y: Skin, target: float, overshoot: float, max_iterations: in
     depth = 0.0
     converged = False
     iterations = 0
+    streak = 0
+    short_x: np.ndarray | None = None
+    short_y: np.ndarray | None = None
     for iterations in range(1, max_iterations + 1):
         cx = x.points + mx[:, None] * x.direction
         cy = y.points + my[:, None] * y.direction
-        sdx = _shortfall(cx, px, wx, cy, y.triangles, reach)
-        sdy = _shortfall(cy, py, wy, cx, x.triangles, reach)
+        sdx, trx = _shortfall(cx, px, wx, cy, y.triangles, reach)
+        sdy, tr_y = _shortfall(cy, py, wy, cx, x.triangles, reach)
+        if short_x is None:
+            short_x, short_y = np.zeros(len(sdx), dtype=bool), np.zeros(len(sdy), dtype=bool)
         depth = float(max(0.0, -sdx[: cuts_x[1]].min(initial=0.0), -sdy[: cuts_y[1]].min(initial=0.0)))
         initial = depth if initial is None else initial
-        # the coarsest sample level short of the target decides this iteration's moves (the same level
-        # on both sides), so the bulk moves with the points themselves and finer samples only fix what
-        # is left between them
-        nx, level_x = _asks(sdx, px, wx, cuts_x, len(cx), target, overshoot)
-        ny, level_y = _asks(sdy, py, wy, cuts_y, len(cy), target, overshoot)
-        level = min(level_x, level_y)
-        if level_x > level:
-            nx[:] = 0.0
-        if level_y > level:
-            ny[:] = 0.0
+        # the coarsest sample level short of the target (on either side) decides this iteration's
+        # moves, so the bulk moves with the points themselves and finer samples only fix what is left
+        level = 3
+        nx = np.zeros(len(cx))
+        ny = np.zeros(len(cy))
+        for k in range(3):
+            rows_x = cuts_x[k] + np.flatnonzero(sdx[cuts_x[k] : cuts_x[k + 1]] < target)
+            rows_y = cuts_y[k] + np.flatnonzero(sdy[cuts_y[k] : cuts_y[k + 1]] < target)
+            own_x, to_y = _level_asks(rows_x, sdx, trx, x, y, target, overshoot, partial(lim_x.movable, mx), short_x)
+            own_y, to_x = _level_asks(rows_y, sdy, tr_y, y, x, target, overshoot, partial(lim_y.movable, my), short_y)
+            nx = np.maximum(own_x, to_x)
+            ny = np.maximum(own_y, to_y)
+            for need, lim, moved in ((nx, lim_x, mx), (ny, lim_y, my)):
+                asked = np.flatnonzero(need)
+                need[asked[~lim.movable(moved, asked)]] = 0.0
+            if nx.any() or ny.any():
+                level = k
+                break
+        short_x, short_y = sdx < target, sdy < target
         if level == 3:
-            # samples are clear; two skew edges may still cross between them
-            nx, ny = _crossings(cx, ex, x.triangles, cy, ey, y.triangles, 2.0 * overshoot)
-            if not (nx.any() or ny.any()):
+            # samples are clear (or only clamped points are short); two skew edges may still cross
+            # between samples. The bump doubles while crossings persist, so a deep sliver clears fast.
+            bump = 2.0 * overshoot * 2.0**streak
+            streak += 1
+            nx, ny = _crossings(cx, ex, x.triangles, cy, ey, y.triangles, bump)
+            clear = bool(np.all(sdx >= target) and np.all(sdy >= target))
+            if clear and not (nx.any() or ny.any()):
                 converged = True
                 iterations -= 1
                 break
+            for need, lim, moved in ((nx, lim_x, mx), (ny, lim_y, my)):
+                asked = np.flatnonzero(need)
+                need[asked[~lim.movable(moved, asked)]] = 0.0
+            if not (nx.any() or ny.any()):
+                break  # what is left is held by the displacement limit
+        else:
+            streak = 0
         new_x = lim_x.clamp(mx + nx)
         new_y = lim_y.clamp(my + ny)
         if np.array_equal(new_x, mx) and np.array_equal(new_y, my):

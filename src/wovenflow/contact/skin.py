@@ -12,7 +12,7 @@ import numpy as np
 
 from wovenflow.data.surfaces import TowSurface
 from wovenflow.data.towmesh import TowMesh
-from wovenflow.engines.winding import winding_numbers
+from wovenflow.engines.winding import point_mesh_distances, winding_numbers
 
 __all__ = [
     "Skin",
@@ -119,9 +119,10 @@ def local_thickness(
     steps: int = 32,
     start: np.ndarray | None = None,
 ) -> np.ndarray:
-    """Length of the chord from each start point along ``direction`` through the own tow, (k,) float64.
+    """Local thickness of the tow at each start point, (k,) float64 (length).
 
-    A vectorised ray march: winding numbers (against the skin ``points``/``triangles``) of
+    The smaller of the chord from the point along ``direction`` through the tow and the diameter of the
+    largest ball centred at the chord's midpoint. The chord comes from a vectorised ray march: winding numbers (against the skin ``points``/``triangles``) of
     ``start + t * direction`` on a geometric grid of ``t`` up to the skin's largest bounding-box extent,
     then four bisection steps on the first exit. Rays that never leave get the largest extent.
     ``start`` defaults to ``points`` (then ``direction`` is (v, 3)).
@@ -147,7 +148,11 @@ def local_thickness(
         inside_mid = winding_numbers(points, triangles, origin + mid[:, None] * direction) > 0.5
         lo = np.where(inside_mid, mid, lo)
         hi = np.where(inside_mid, hi, mid)
-    return 0.5 * (lo + hi)
+    chord = 0.5 * (lo + hi)
+    # the tow's thickness there: the diameter of the largest ball at the chord's midpoint (a chord along
+    # the width of a flat tow is long, but the tow is thin)
+    radius, _, _ = point_mesh_distances(points, triangles, origin + 0.5 * chord[:, None] * direction)
+    return np.minimum(chord, 2.0 * radius)
 
 
 def unique_edges(triangles: np.ndarray) -> np.ndarray:

@@ -11,9 +11,10 @@ from collections.abc import Sequence
 
 import numpy as np
 
+from wovenflow.data.surfaces import TowSurface
 from wovenflow.data.towmesh import TowMesh
 
-__all__ = ["box_tow_mesh", "cylinder_tow_mesh", "section_frame"]
+__all__ = ["box_tow_mesh", "cylinder_tow_mesh", "section_frame", "skin_surface"]
 
 
 def section_frame(axis: Sequence[float], up: Sequence[float] = (0.0, 0.0, 1.0)) -> np.ndarray:
@@ -240,3 +241,15 @@ def box_tow_mesh(
         profile_seeds=seeds,
         report={"generator": "box_tow_mesh"},
     )
+
+
+def skin_surface(mesh: TowMesh) -> TowSurface:
+    """The closed outward skin of a tow mesh as a :class:`~wovenflow.data.TowSurface` (same name, role).
+
+    Only the skin nodes are kept (renumbered); ``major_axis`` is the mean fiber direction.
+    """
+    triangles, _ = mesh.skin_triangles()
+    used, local = np.unique(triangles, return_inverse=True)
+    axis = mesh.orientations[:, 0].mean(axis=0) if mesh.element_count else np.array([1.0, 0.0, 0.0])
+    axis = axis / (np.linalg.norm(axis) or 1.0)
+    return TowSurface(mesh.name, mesh.role, mesh.nodes[used], local.reshape(-1, 3), axis, source="skin_surface")

@@ -1,10 +1,6 @@
 """Shared contact parameters and tiny tow pairs."""
 
-import numpy as np
 import pytest
-
-from wovenflow.contact.checks import closed_skin
-from wovenflow.data.surfaces import TowSurface
 
 DEFAULTS = {
     "depenetrate_surfaces": True,
@@ -21,9 +17,3 @@ DEFAULTS = {
 @pytest.fixture
 def params():
     return dict(DEFAULTS)
-
-
-def surface_of(mesh):
-    """The closed skin of a tow mesh as a TowSurface (same name and role)."""
-    points, triangles = closed_skin(mesh)
-    return TowSurface(mesh.name, mesh.role, points, triangles, np.array([1.0, 0.0, 0.0]))
