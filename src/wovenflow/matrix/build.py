@@ -29,8 +29,8 @@ from wovenflow.matrix.faces import (
 from wovenflow.matrix.quality import quality_report
 from wovenflow.matrix.routes import route_csg, route_embed, route_trim
 from wovenflow.matrix.skins import clip_to_domain, surface_area, surface_volume, tow_skin
-from wovenflow.matrix.snap import snap_to_domain, snap_to_skins
-from wovenflow.matrix.tet10 import quadratic_tets
+from wovenflow.matrix.snap import curve_cavity_midsides, face_midsides, snap_to_domain, snap_to_skins
+from wovenflow.matrix.tet10 import quadratic_tets, tet10_volumes
 
 __all__ = ["PARAMS", "matrix_mesh"]
 
@@ -82,7 +82,8 @@ def matrix_mesh(
         by the trim route), ``tet_tows`` (keep tow-region tets, embed route only), ``max_threads``.
         Optional keys: ``route`` (``auto``/``embed``/``trim``) picks the wildmesh route, ``auto`` embeds
         for a box domain and trims otherwise; ``snap_cavities`` (default false) moves cavity nodes onto
-        the tow skins; ``simplify`` (default true) lets fTetWild simplify its input.
+        the tow skins; ``curved_cavities`` (default true) moves the midside nodes of cavity faces onto the
+        skins (curved C3D10 faces, volumes by quadrature); ``simplify`` (default true) lets fTetWild simplify its input.
     scratch_dir : Path
         Parent of fTetWild's per-call temporary directories.
 
@@ -137,9 +138,9 @@ def matrix_mesh(
     else:
         snap_e, snap_f, snap_side = position[element[on_domain]], face[on_domain], side[on_domain]
     skin_report: dict[str, Any] = {}
+    limit = 2.0 * float(params["epsilon"]) * float(np.linalg.norm(np.ptp(domain.bounds, axis=0)))
     if params.get("snap_cavities", False):
         cav = ~on_domain
-        limit = 2.0 * float(params["epsilon"]) * float(np.linalg.norm(np.ptp(domain.bounds, axis=0)))
         points, skin_report = snap_to_skins(points, tets[kept], position[element[cav]], face[cav], owner[cav], clipped, limit)
     points, snap_report = snap_to_domain(points, tets[kept], snap_e, snap_f, snap_side, domain)
     t_faces = perf_counter()
@@ -154,6 +155,24 @@ def matrix_mesh(
     volumes = tet_volumes(nodes, matrix_tets)
     if len(volumes) and volumes.min() <= 0:
         raise MeshQualityError(f"{int((volumes <= 0).sum())} matrix tets have non-positive volume (min {volumes.min():.3e})")
+    curve_report: dict[str, Any] = {}
+    if params.get("curved_cavities", True):
+        cav = ~on_domain
+        new_id = np.full(len(tets), -1, dtype=np.int64)
+        new_id[kept] = np.arange(len(kept))
+        fixed = face_midsides(tets10, new_id[element[on_domain]], face[on_domain])  # keep domain faces flat
+        nodes, curve_report = curve_cavity_midsides(
+            nodes, tets10, new_id[element[cav]], face[cav], owner[cav], clipped, limit, fixed=fixed
+        )
+        if not domain.is_box:  # follow a curved domain the same way
+            nodes, domain_curve = curve_cavity_midsides(
+                nodes, tets10, new_id[element[on_domain]], face[on_domain], np.zeros(int(on_domain.sum()), dtype=np.int64),
+                [(domain.vertices, domain.faces)], limit,
+            )
+            curve_report.update({f"domain_{k}": v for k, v in domain_curve.items()})
+        volumes, det = tet10_volumes(nodes, matrix_tets)
+        if len(det) and det.min() <= 0:
+            raise MeshQualityError(f"{int((det <= 0).sum())} curved matrix tets have a non-positive Jacobian")
 
     cav_e, cav_f = [], []
     for i in range(len(tows)):
@@ -182,6 +201,7 @@ def matrix_mesh(
         **quality_report(nodes, matrix_tets),
         **snap_report,
         **skin_report,
+        **curve_report,
         "engine": str(params["engine"]),
         "nodes": len(nodes),
         "matrix_volume": matrix_volume,

@@ -17,8 +17,9 @@ import trimesh
 from wovenflow.data.elements import TET4_FACES, tet_volumes
 from wovenflow.data.surfaces import DomainSurface
 from wovenflow.engines.winding import point_mesh_distances
+from wovenflow.matrix.tet10 import EDGE_NODE, tet10_volumes
 
-__all__ = ["snap_to_domain", "snap_to_skins"]
+__all__ = ["curve_cavity_midsides", "face_midsides", "snap_to_domain", "snap_to_skins"]
 
 
 def snap_to_domain(
@@ -133,3 +134,77 @@ def snap_to_skins(
         "skin_snap_mean": float(shift[touched].mean()) if len(touched) else 0.0,
         "skin_snap_undone": int(undone),
     }
+
+
+def curve_cavity_midsides(
+    nodes: np.ndarray,
+    tets10: np.ndarray,
+    element: np.ndarray,
+    face: np.ndarray,
+    owner: np.ndarray,
+    skins: Sequence[tuple[np.ndarray, np.ndarray]],
+    limit: float,
+    fixed: np.ndarray | None = None,
+) -> tuple[np.ndarray, dict[str, float | int]]:
+    """Move the midside nodes of cavity faces onto their tow's skin (curved C3D10 faces).
+
+    fTetWild's surface is a coarser triangulation than the skins, so on convex tows its flat facets
+    cut inside the tow (measured: tows about 1 % too small at epsilon 2e-3). Quadratic tets can follow
+    the skin: each midside node of a cavity face goes to the closest skin point when that is within
+    ``limit``; a move that would make a Jacobian non-positive is undone.
+
+    Parameters
+    ----------
+    nodes : (n, 3) float64
+        C3D10 node coordinates.
+    tets10 : (m, 10) int64
+        Every C3D10 tet that uses ``nodes``.
+    element, face : (b,) int64
+        Cavity faces (ids into ``tets10``, local face ids).
+    owner : (b,) int64
+        Index into ``skins`` of each face's tow.
+    skins : sequence of (vertices, triangles)
+        Closed outward tow skins.
+    limit : float
+        Largest move allowed.
+    fixed : (k,) int64, optional
+        Node ids never moved (the midside nodes of domain faces, so box sides stay flat).
+
+    Returns
+    -------
+    nodes : (n, 3) float64
+        New array.
+    report : dict
+        ``midside_move_max``, ``midside_undone``.
+
+    """
+    moved = np.array(nodes, dtype=np.float64, copy=True)
+    mids = face_midsides(tets10, element, face, unique=False)
+    for i, (v, f) in enumerate(skins):
+        ids = np.unique(mids[owner == i])
+        if fixed is not None:
+            ids = np.setdiff1d(ids, fixed)
+        if not len(ids):
+            continue
+        distance, _, closest = point_mesh_distances(v, f, nodes[ids])
+        near = distance <= limit
+        moved[ids[near]] = closest[near]
+    undone = 0
+    for _ in range(5):
+        _, det = tet10_volumes(moved, tets10)
+        bad = np.flatnonzero(det <= 0)
+        if not len(bad):
+            break
+        ids = np.unique(tets10[bad, 4:])
+        undone += len(ids)
+        moved[ids] = nodes[ids]
+    shift = np.linalg.norm(moved - nodes, axis=1)
+    return moved, {"midside_move_max": float(shift.max(initial=0.0)), "midside_undone": int(undone)}
+
+
+def face_midsides(tets10: np.ndarray, element: np.ndarray, face: np.ndarray, unique: bool = True) -> np.ndarray:
+    """Midside node ids of local faces of C3D10 tets: (b, 3), or their sorted unique ids."""
+    local = TET4_FACES[np.asarray(face, dtype=np.int64)]
+    mids_local = np.stack([EDGE_NODE[local[:, k], local[:, (k + 1) % 3]] for k in range(3)], axis=1)
+    mids = np.take_along_axis(np.asarray(tets10)[np.asarray(element, dtype=np.int64)], mids_local, axis=1)
+    return np.unique(mids) if unique else mids

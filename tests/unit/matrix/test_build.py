@@ -15,6 +15,8 @@ from wovenflow.errors import InputError
 from wovenflow.matrix.build import matrix_mesh
 from wovenflow.matrix.faces import face_geometry
 from wovenflow.matrix.skins import clip_to_domain, tow_skin
+from wovenflow.matrix.snap import face_midsides
+from wovenflow.matrix.tet10 import tet10_volumes
 from wovenflow.testing.meshes import cylinder_tow_mesh
 
 LO, HI = np.array([-1.0, -1.0, -0.5]), np.array([1.0, 1.0, 0.5])
@@ -105,8 +107,9 @@ def _on_domain(skin, domain):
 @pytest.mark.parametrize("case", CASES)
 def test_volume_balance_and_positive_tets(case, request):
     tows, domain, mesh = request.getfixturevalue(case)
-    volumes = tet_volumes(mesh.nodes, mesh.tets)
-    assert np.all(volumes > 0)
+    assert np.all(tet_volumes(mesh.nodes, mesh.tets) > 0)
+    volumes, detj = tet10_volumes(mesh.nodes, mesh.tets)
+    assert np.all(detj > 0)
     tow_volume = sum(_skin_volume(s) for s in _clipped(tows, domain))
     assert volumes.sum() + tow_volume == pytest.approx(domain.volume, rel=5e-3)
     assert mesh.report["volume_balance"] == pytest.approx((volumes.sum() + tow_volume - domain.volume) / domain.volume)
@@ -206,7 +209,12 @@ def test_midside_nodes_are_shared_and_centred(one_tow):
     mids = mesh.tets[:, 4:].reshape(-1)
     pairs = np.unique(np.column_stack([edges, mids]), axis=0)
     assert len(pairs) == len(np.unique(edges, axis=0)) == len(np.unique(mids))
-    np.testing.assert_allclose(mesh.nodes[pairs[:, 2]], 0.5 * (mesh.nodes[pairs[:, 0]] + mesh.nodes[pairs[:, 1]]), atol=1e-12)
+    offset = np.linalg.norm(mesh.nodes[pairs[:, 2]] - 0.5 * (mesh.nodes[pairs[:, 0]] + mesh.nodes[pairs[:, 1]]), axis=1)
+    # straight edges except on the cavity, where midside nodes follow the tow skin
+    element, face = mesh.cavity("warp")
+    curved = np.isin(pairs[:, 2], face_midsides(mesh.tets, element, face))
+    assert offset[~curved].max() < 1e-12
+    assert 0 < offset[curved].max() < _tolerance(BOX, mesh)
 
 
 def test_bad_params_are_input_errors(tmp_path):

@@ -6,7 +6,7 @@ import pytest
 from wovenflow.data.elements import TET10_EDGES, tet_volumes
 from wovenflow.matrix.faces import boundary_faces, box_sides, face_geometry
 from wovenflow.matrix.quality import dihedral_angles, quality_report, radius_ratios
-from wovenflow.matrix.tet10 import quadratic_tets
+from wovenflow.matrix.tet10 import quadratic_tets, tet10_volumes
 
 REGULAR = np.array([[1.0, 1, 1], [1, -1, -1], [-1, 1, -1], [-1, -1, 1]])
 
@@ -59,3 +59,19 @@ def test_flat_tet_has_zero_radius_ratio_and_report():
     assert report["tets"] == 1
     assert report["min_dihedral_deg"] < 1e-3
     assert sum(report["radius_ratio_histogram"]["counts"]) == 1
+
+
+def test_tet10_volume_straight_and_curved():
+    points = np.array([[0.0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1]])
+    nodes, tets10 = quadratic_tets(points, np.array([[0, 1, 2, 3]]))
+    volume, detj = tet10_volumes(nodes, tets10)
+    assert volume[0] == pytest.approx(1 / 6)
+    assert detj[0] == pytest.approx(1.0)
+    # midside node 4 (edge 0-1, on the faces z=0 and y=0) pushed out of face z=0 by d: the bulge adds
+    # d * integral of N4 over that face = d / 6 (det J is affine in one node's position)
+    for d in (0.05, 0.1):
+        bent = nodes.copy()
+        bent[tets10[0, 4], 2] -= d
+        volume, detj = tet10_volumes(bent, tets10)
+        assert volume[0] == pytest.approx((1 + d) / 6)
+        assert detj[0] > 0
