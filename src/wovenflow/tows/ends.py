@@ -16,9 +16,9 @@ from wovenflow.errors import GeometryError
 from wovenflow.tows.centerline import pick_loop
 from wovenflow.tows.slicing import Loop, Slicer, plane_basis, polygon_area_centroid
 
-__all__ = ["EndPlane", "Plane", "find_end", "flat_patches"]
+__all__ = ["EndPlane", "Patches", "Plane", "find_end", "flat_patches"]
 
-#: Plane groups examined as caps (largest first).
+#: Plane groups examined as caps of one end (nearest first).
 MAX_PATCHES = 32
 
 
@@ -29,6 +29,19 @@ class Plane:
     origin: np.ndarray
     normal: np.ndarray
     area: float
+
+
+@dataclass(frozen=True)
+class Patches:
+    """All groups of coplanar faces of a surface: origins (g, 3), unit normals (g, 3), areas (g,)."""
+
+    origins: np.ndarray
+    normals: np.ndarray
+    areas: np.ndarray
+
+    def plane(self, g: int) -> Plane:
+        """Group ``g`` as a :class:`Plane`."""
+        return Plane(self.origins[g], self.normals[g], float(self.areas[g]))
 
 
 @dataclass(frozen=True)
@@ -52,32 +65,27 @@ class EndPlane:
     kind: str
 
 
-def flat_patches(slicer: Slicer, spacing: float) -> list[Plane]:
-    """The largest groups of coplanar faces of the surface (at most :data:`MAX_PATCHES`), by area."""
+def flat_patches(slicer: Slicer, spacing: float) -> Patches:
+    """Group the faces of the surface by plane (normal to 1e-3, offset to ``1e-3 spacing``)."""
     tri = slicer.vertices[slicer.faces]
     fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
     double = np.linalg.norm(fn, axis=1)
     ok = double > 0
     unit = fn[ok] / double[ok, None]
     centre = tri[ok].mean(axis=1)
+    w = 0.5 * double[ok]
     offset = np.einsum("ij,ij->i", unit, centre)
     tol = 1e-3 * spacing
     key = np.concatenate([np.round(unit * 1e3), np.round(offset / tol)[:, None]], axis=1).astype(np.int64)
-    _, group, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    _, group = np.unique(key, axis=0, return_inverse=True)
     group = group.ravel()
-    area = np.bincount(group, weights=0.5 * double[ok])
-    order = np.argsort(-area)[:MAX_PATCHES]
-    out = []
-    for g in order:
-        if counts[g] < 2:
-            break
-        members = group == g
-        w = 0.5 * double[ok][members]
-        normal = (unit[members] * w[:, None]).sum(axis=0)
-        normal /= np.linalg.norm(normal)
-        origin = (centre[members] * w[:, None]).sum(axis=0) / w.sum()
-        out.append(Plane(origin, normal, float(area[g])))
-    return out
+    g = int(group.max()) + 1 if len(group) else 0
+    area = np.bincount(group, weights=w, minlength=g)
+    normals = np.stack([np.bincount(group, weights=w * unit[:, j], minlength=g) for j in range(3)], axis=1)
+    normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-300)
+    origins = np.stack([np.bincount(group, weights=w * centre[:, j], minlength=g) for j in range(3)], axis=1)
+    origins /= np.maximum(area, 1e-300)[:, None]
+    return Patches(origins, normals, area)
 
 
 def _cap_loop(slicer: Slicer, plane: Plane, near: np.ndarray, spacing: float, min_area: float) -> Loop | None:
@@ -108,7 +116,7 @@ def _cap_loop(slicer: Slicer, plane: Plane, near: np.ndarray, spacing: float, mi
 
 def find_end(
     slicer: Slicer,
-    patches: list[Plane],
+    patches: Patches | None,
     end: np.ndarray,
     inner: np.ndarray,
     middle: np.ndarray,
@@ -124,13 +132,15 @@ def find_end(
     ``"cap"`` end. Otherwise the tow is cut normal to ``end - inner`` half an element inside its tip.
     """
     reach = 0.5 * float(np.linalg.norm(end - middle)) + spacing
-    ranked = sorted(patches, key=lambda pl: float(np.linalg.norm(pl.origin - end)))
-    for plane in ranked:
-        if np.linalg.norm(plane.origin - end) > reach or plane.normal @ (plane.origin - middle) <= 0:
-            continue
-        loop = _cap_loop(slicer, plane, end, spacing, 0.25 * section_area)
-        if loop is not None:
-            return EndPlane(plane.origin, plane.normal, loop, "cap")
+    if patches is not None and len(patches.areas):
+        dist = np.linalg.norm(patches.origins - end, axis=1)
+        facing = np.einsum("ij,ij->i", patches.normals, patches.origins - middle) > 0
+        near = np.flatnonzero((dist <= reach) & facing & (patches.areas >= 0.25 * section_area))
+        for g in near[np.argsort(dist[near])][:MAX_PATCHES]:
+            plane = patches.plane(int(g))
+            loop = _cap_loop(slicer, plane, end, spacing, 0.25 * section_area)
+            if loop is not None:
+                return EndPlane(plane.origin, plane.normal, loop, "cap")
     tau = end - inner
     tau = tau / np.linalg.norm(tau)
     tip = float(((slicer.vertices - end) @ tau).max())

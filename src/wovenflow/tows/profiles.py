@@ -170,9 +170,9 @@ def tow_profiles(surface: TowSurface, params: Mapping[str, Any]) -> TowProfiles:
         # a rounded end: look again along the refined centerline, whose end direction is better
         middle = line[len(line) // 2]
         if start.kind == "trimmed":
-            start = find_end(slicer, [], line[1], line[2], middle, h, section_area, name, "start")
+            start = find_end(slicer, None, line[1], line[2], middle, h, section_area, name, "start")
         if stop.kind == "trimmed":
-            stop = find_end(slicer, [], line[-2], line[-3], middle, h, section_area, name, "end")
+            stop = find_end(slicer, None, line[-2], line[-3], middle, h, section_area, name, "end")
         line = np.concatenate([[start.loop.centroid], _between(line[1:-1], start, stop), [stop.loop.centroid]])
         points, normals, loops, line, more, converged = _refine(slicer, line, start, stop, h, iterations, tolerance, name)
         history += more
