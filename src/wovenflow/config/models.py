@@ -217,6 +217,10 @@ class AnalysisConfig(_Frozen):
     fixed_side: str | None = Field(None, description="Domain side held, e.g. 'x-' (default from load_direction)")
     loaded_side: str | None = Field(None, description="Domain side displaced, e.g. 'x+'")
     outputs: dict[str, Any] = Field(default_factory=lambda: {"field_interval": 20, "history": ["RF", "U"]})
+    constraint: Literal["axial", "clamped"] = Field(
+        "axial", description="Fixed face: held along the load axis (plus two pin nodes), or clamped in all DOFs"
+    )
+    ccx_solver: str | None = Field(None, description="CalculiX solver (default: SPOOLES below 40k nodes, else iterative cholesky)")
 
 
 class ExportConfig(_Frozen):

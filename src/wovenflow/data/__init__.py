@@ -8,6 +8,7 @@ in :mod:`wovenflow.data.payload` so the store can write and read it without know
 from wovenflow.data.contact import TowTouch
 from wovenflow.data.files import FileBundle
 from wovenflow.data.matrix import MatrixMesh
+from wovenflow.data.model import AssembledModel
 from wovenflow.data.neighbours import NeighbourGraph
 from wovenflow.data.payload import ARTIFACT_TYPES, decode, encode
 from wovenflow.data.profiles import TowProfiles
@@ -16,6 +17,7 @@ from wovenflow.data.towmesh import TowMesh
 
 __all__ = [
     "ARTIFACT_TYPES",
+    "AssembledModel",
     "DomainSurface",
     "FileBundle",
     "MatrixMesh",

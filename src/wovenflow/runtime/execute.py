@@ -91,10 +91,10 @@ def execute_node(
     start = time.perf_counter()
     try:
         with _deadline(options.get("task_timeout"), label):
+            func = resolve(node["func"])  # first: importing the stage registers its container types
             inputs = {
                 name: [decode(*store.read(s, k)) for s, k in entries] for name, entries in node["inputs"].items()
             }
-            func = resolve(node["func"])
             with tempfile.TemporaryDirectory(prefix=f"wf-{stage}-") as scratch:
                 context = {"scratch_dir": scratch, "label": label, "tow": node.get("tow"), "files": dict(node.get("files", {}))}
                 result = func(inputs, node["params"], context)
