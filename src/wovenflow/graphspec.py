@@ -34,6 +34,7 @@ class StageSpec:
         ``scratch_dir`` (a per-task temporary folder) and ``label``; returns a registered container.
     per_tow : bool
         One node per tow (True) or a global node.
+
     """
 
     name: str
@@ -61,6 +62,7 @@ class NodeRequest:
         Logical name -> path of an input file whose content digest enters the key.
     tow : str or None
         The tow this node belongs to (None for global nodes).
+
     """
 
     stage: StageSpec

@@ -29,6 +29,7 @@ class TowTouch:
         it touches, or -1 when it faces the matrix. Every skin face is in exactly one class.
     report : dict
         Touch area per partner, matrix-facing area, touching node counts.
+
     """
 
     name: str

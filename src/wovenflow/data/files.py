@@ -28,6 +28,7 @@ class FileBundle:
     offsets : (len(names) + 1,) int64
         File ``i`` is ``blob[offsets[i]:offsets[i+1]]``.
     report : dict
+
     """
 
     names: tuple[str, ...]

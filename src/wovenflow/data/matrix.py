@@ -41,6 +41,7 @@ class MatrixMesh:
         Index into ``cavity_tows`` of each tow-region tet.
     report : dict
         Tet count, quality, volumes, timings.
+
     """
 
     nodes: np.ndarray

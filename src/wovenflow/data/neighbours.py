@@ -26,6 +26,7 @@ class NeighbourGraph:
         Index pairs ``i < j`` into ``names``, sorted lexicographically.
     report : dict
         JSON-able (grow distance, overlap estimates ...).
+
     """
 
     names: tuple[str, ...]

@@ -31,6 +31,7 @@ class TowProfiles:
     loop_offsets : (p + 1,) int64
         Profile ``i`` is ``loop_points[loop_offsets[i]:loop_offsets[i+1]]``.
     report : dict
+
     """
 
     name: str
