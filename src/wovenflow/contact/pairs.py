@@ -84,16 +84,29 @@ def _shortfall(
     return sd, tri
 
 
+def _triangle_normals(points: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """(t, 3) unit outward normals of triangles."""
+    p = points[triangles]
+    n = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    return n / np.maximum(np.linalg.norm(n, axis=1, keepdims=True), np.finfo(float).tiny)
+
+
+#: Below this rate (sample move along its direction per unit of separation gained) a side does not try.
+_MIN_EFFICIENCY = 0.3
+
+
 def _level_asks(
-    rows: np.ndarray, sd: np.ndarray, tri: np.ndarray, skin: Skin, other: Skin,
+    rows: np.ndarray, sd: np.ndarray, tri: np.ndarray, skin: Skin, other: Skin, other_normals: np.ndarray,
     target: float, overshoot: float, movable: Callable[[np.ndarray], np.ndarray], again: np.ndarray,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Asks of the short samples ``rows`` of one skin: ``(own need (v,), need passed to the other)``.
 
-    A sample with a parent that can still move asks its parents for half the missing separation (all of
-    it when the sample was already short in the previous iteration: the other side did not help). A
-    sample whose parents are all held by their limit passes the whole of it to the corners of the other
-    skin's nearest triangle (the other side yields where this one cannot).
+    A sample asks its parents for half the missing separation (all of it when the sample was already
+    short in the previous iteration: the other side did not help), divided by the efficiency of its
+    move (the cosine between its move direction and the other skin's outward normal there). A sample
+    whose parents are all held by their limit, or whose move would be inefficient (a tip moving along
+    the other's surface), passes the whole of it to the corners of the other skin's nearest triangle:
+    the other side yields where this one cannot.
     """
     need = np.zeros(len(skin.points))
     passed = np.zeros(len(other.points))
@@ -104,9 +117,13 @@ def _level_asks(
     asked = np.unique(parents[real])
     can = np.zeros(len(skin.points), dtype=bool)
     can[asked] = movable(asked)
-    held = ~np.any(can[parents] & real, axis=1)
+    weights = skin.weights[rows]
+    move = np.einsum("sk,skj->sj", weights, skin.direction[parents])
+    move /= np.maximum(np.linalg.norm(move, axis=1, keepdims=True), np.finfo(float).tiny)
+    efficiency = np.einsum("sj,sj->s", move, other_normals[tri[rows]])
+    held = ~np.any(can[parents] & real, axis=1) | (efficiency < _MIN_EFFICIENCY)
     missing = target - sd[rows]
-    share = np.where(again[rows], 1.0, 0.5)
+    share = np.where(again[rows], 1.0, 0.5) / np.maximum(efficiency, _MIN_EFFICIENCY)
     amount = np.where(real & ~held[:, None], (share * missing)[:, None] + overshoot, 0.0)
     np.maximum.at(need, parents.ravel(), amount.ravel())
     need[~can] = 0.0
@@ -174,6 +191,7 @@ def _solve(x: Skin, y: Skin, target: float, overshoot: float, max_iterations: in
     for iterations in range(1, max_iterations + 1):
         cx = x.points + mx[:, None] * x.direction
         cy = y.points + my[:, None] * y.direction
+        normals_x, normals_y = _triangle_normals(cx, x.triangles), _triangle_normals(cy, y.triangles)
         sdx, trx = _shortfall(cx, px, wx, cy, y.triangles, reach)
         sdy, tr_y = _shortfall(cy, py, wy, cx, x.triangles, reach)
         if short_x is None:
@@ -188,8 +206,12 @@ def _solve(x: Skin, y: Skin, target: float, overshoot: float, max_iterations: in
         for k in range(3):
             rows_x = cuts_x[k] + np.flatnonzero(sdx[cuts_x[k] : cuts_x[k + 1]] < target)
             rows_y = cuts_y[k] + np.flatnonzero(sdy[cuts_y[k] : cuts_y[k + 1]] < target)
-            own_x, to_y = _level_asks(rows_x, sdx, trx, x, y, target, overshoot, partial(lim_x.movable, mx), short_x)
-            own_y, to_x = _level_asks(rows_y, sdy, tr_y, y, x, target, overshoot, partial(lim_y.movable, my), short_y)
+            own_x, to_y = _level_asks(
+                rows_x, sdx, trx, x, y, normals_y, target, overshoot, partial(lim_x.movable, mx), short_x
+            )
+            own_y, to_x = _level_asks(
+                rows_y, sdy, tr_y, y, x, normals_x, target, overshoot, partial(lim_y.movable, my), short_y
+            )
             nx = np.maximum(own_x, to_x)
             ny = np.maximum(own_y, to_y)
             for need, lim, moved in ((nx, lim_x, mx), (ny, lim_y, my)):

@@ -116,7 +116,8 @@ def local_thickness(
     points: np.ndarray,
     triangles: np.ndarray,
     direction: np.ndarray,
-    steps: int = 32,
+    steps: int = 12,
+    bisections: int = 6,
     start: np.ndarray | None = None,
 ) -> np.ndarray:
     """Local thickness of the tow at each start point, (k,) float64 (length).
@@ -124,7 +125,7 @@ def local_thickness(
     The smaller of the chord from the point along ``direction`` through the tow and the diameter of the
     largest ball centred at the chord's midpoint. The chord comes from a vectorised ray march: winding numbers (against the skin ``points``/``triangles``) of
     ``start + t * direction`` on a geometric grid of ``t`` up to the skin's largest bounding-box extent,
-    then four bisection steps on the first exit. Rays that never leave get the largest extent.
+    then ``bisections`` bisection steps on the first exit. Rays that never leave get the largest extent.
     ``start`` defaults to ``points`` (then ``direction`` is (v, 3)).
     """
     extent = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
@@ -143,7 +144,7 @@ def local_thickness(
     hi = np.where(first < steps, t[np.minimum(first, steps - 1)], extent)
     lo = np.where(first > 0, t[np.maximum(first - 1, 0)], 0.0)
     lo = np.where(first < steps, lo, extent)
-    for _ in range(4):
+    for _ in range(bisections):
         mid = 0.5 * (lo + hi)
         inside_mid = winding_numbers(points, triangles, origin + mid[:, None] * direction) > 0.5
         lo = np.where(inside_mid, mid, lo)

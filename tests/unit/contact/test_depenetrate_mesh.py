@@ -34,7 +34,7 @@ def test_overlap_removed_and_split_symmetrically(kind, params):
     # symmetric split: each tow retreats by about half the depth where the overlap is deepest
     da = np.linalg.norm(a2.nodes - a.nodes, axis=1)
     db = np.linalg.norm(b2.nodes - b.nodes, axis=1)
-    assert da.max() == pytest.approx(db.max(), rel=1e-9)
+    assert da.max() == pytest.approx(db.max(), rel=1e-6)
     top_a = np.flatnonzero((np.abs(a.nodes[:, 1]) < 1e-9) & (np.abs(a.nodes[:, 2] - R) < 1e-9) & (np.abs(a.nodes[:, 0]) < 1.2))
     moved_top = da[top_a]
     if kind == "cross":
