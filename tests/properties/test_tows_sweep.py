@@ -13,6 +13,7 @@ from wovenflow.errors import GeometryError
 from wovenflow.geometry.sweep import sweep_rings
 from wovenflow.geometry.tube import tube_mesh
 from wovenflow.tows.profiles import tow_profiles
+from wovenflow.tows.quality import wedge_corner_jacobians
 from wovenflow.tows.section import section_topology
 from wovenflow.tows.sweep import sweep_tow
 
@@ -55,14 +56,15 @@ def min_bend_radius(path: np.ndarray) -> float:
     amplitudes=st.lists(st.floats(-0.6, 0.6), min_size=4, max_size=4),
     phases=st.lists(st.floats(0.0, 2 * np.pi), min_size=4, max_size=4),
     through=st.sampled_from([2, 4]),
+    layout=st.sampled_from(["quad", "quad", "mixed"]),
 )
-def test_no_inverted_element_or_a_clear_geometry_error(shape, aspect, power, amplitudes, phases, through):
+def test_no_inverted_element_or_a_clear_geometry_error(shape, aspect, power, amplitudes, phases, through, layout):
     b = HALF_WIDTH / aspect
     path = centerline(amplitudes + phases)
     rings = sweep_rings(path, section(shape, HALF_WIDTH, b, power), np.array([0.0, 0.0, 1.0]))
     vertices, faces = tube_mesh(rings)
     tow = TowSurface("prop_tow", "tow", vertices, faces, np.array([1.0, 0.0, 0.0]))
-    params = {"fiber_element_size": 0.2, "perimeter_seeds": 40, "through_thickness": through}
+    params = {"fiber_element_size": 0.2, "perimeter_seeds": 40, "through_thickness": through, "section_mesh": layout}
     safe = min_bend_radius(path) > 3.0 * HALF_WIDTH
     try:
         mesh = sweep_tow(tow, tow_profiles(tow, params), params)
@@ -71,10 +73,12 @@ def test_no_inverted_element_or_a_clear_geometry_error(shape, aspect, power, amp
         assert err.tow == "prop_tow"
         assert err.where
         return
-    jac = hex_corner_jacobians(mesh.nodes, mesh.hexahedra)
-    assert jac.min() > 0
-    cells = len(section_topology(40, through).quads)
-    assert len(mesh.hexahedra) == cells * (len(mesh.profile_centroids) - 1)
+    assert hex_corner_jacobians(mesh.nodes, mesh.hexahedra).min() > 0
+    if len(mesh.wedges):
+        assert wedge_corner_jacobians(mesh.nodes, mesh.wedges).min() > 0
+    topo = section_topology(40, through, layout)
+    assert len(mesh.hexahedra) == len(topo.quads) * (len(mesh.profile_centroids) - 1)
+    assert len(mesh.wedges) == len(topo.tris) * (len(mesh.profile_centroids) - 1)
     o = mesh.orientations
     assert np.abs(np.einsum("mij,mkj->mik", o, o) - np.eye(3)).max() < 1e-9
     assert np.linalg.det(o).min() > 0

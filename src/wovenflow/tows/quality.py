@@ -69,6 +69,23 @@ def _aspect(nodes: np.ndarray, cells: np.ndarray, edges: np.ndarray) -> np.ndarr
     return length.max(axis=1) / np.maximum(length.min(axis=1), 1e-300)
 
 
+def _sweep_angle(mesh: TowMesh) -> float:
+    """Max angle (degrees) between axis 1 and the mean section-to-section edge of each element."""
+    dirs = []
+    if len(mesh.hexahedra):
+        p = mesh.nodes[mesh.hexahedra]
+        dirs.append((p[:, 4:] - p[:, :4]).sum(axis=1))
+    if len(mesh.wedges):
+        p = mesh.nodes[mesh.wedges]
+        dirs.append((p[:, 3:] - p[:, :3]).sum(axis=1))
+    if not dirs:
+        return 0.0
+    d = np.concatenate(dirs)
+    d /= np.linalg.norm(d, axis=1, keepdims=True)
+    cos = np.einsum("ij,ij->i", d, mesh.orientations[:, 0])
+    return float(np.degrees(np.arccos(np.clip(cos, -1.0, 1.0))).max())
+
+
 def tow_mesh_quality(mesh: TowMesh, surface: TowSurface) -> dict[str, Any]:
     """Return the quality record of ``mesh`` against the surface it was made from (JSON-able dict).
 
@@ -77,7 +94,10 @@ def tow_mesh_quality(mesh: TowMesh, surface: TowSurface) -> dict[str, Any]:
     ``scaled_jacobian_mean``, ``aspect_ratio_max``, ``volume``, ``surface_volume``, ``volume_error``
     (relative), ``tow_width``, ``skin_distance_max`` (two-sided: skin nodes, edge and face midpoints to
     the surface, surface vertices to the skin), ``skin_distance_rel`` (over the tow width),
-    ``axis1_tangent_angle_max_deg`` (axis 1 vs. the centroid polyline), ``orthonormal_error_max``.
+    ``axis1_tangent_angle_max_deg`` (axis 1 of each element vs. the element's own fiber direction, the
+    mean of its edges from one section to the next), ``axis1_centerline_angle_max_deg`` (axis 1 of each
+    profile vs. the centroid polyline; chord-limited at bends, about a quarter of a segment's turning
+    where a straight run enters a bend), ``orthonormal_error_max``.
     """
     nodes = mesh.nodes
     jac = np.concatenate([hex_corner_jacobians(nodes, mesh.hexahedra).ravel(), wedge_corner_jacobians(nodes, mesh.wedges).ravel()])
@@ -120,7 +140,8 @@ def tow_mesh_quality(mesh: TowMesh, surface: TowSurface) -> dict[str, Any]:
         "tow_width": width,
         "skin_distance_max": float(max(there.max(), back.max())),
         "skin_distance_rel": float(max(there.max(), back.max()) / width) if width > 0 else float("nan"),
-        "axis1_tangent_angle_max_deg": float(angle.max()),
+        "axis1_tangent_angle_max_deg": _sweep_angle(mesh),
+        "axis1_centerline_angle_max_deg": float(angle.max()),
         "orthonormal_error_max": float(np.abs(gram).max()) if len(gram) else 0.0,
     }
 
