@@ -12,7 +12,24 @@ from wovenflow.contact.params import ContactParams
 from wovenflow.contact.skin import Skin
 from wovenflow.errors import InputError
 
-__all__ = ["ordered_neighbours", "skin_moves"]
+__all__ = ["VOLUME_WARNING_PERCENT", "ordered_neighbours", "skin_moves", "warnings_for"]
+
+#: A de-penetration that changes a tow's volume by more than this (percent) is flagged in its report.
+VOLUME_WARNING_PERCENT = 2.0
+
+
+def warnings_for(record: dict[str, Any]) -> list[str]:
+    """Plain-language warnings about a de-penetration record (volume change, convergence, clamping)."""
+    out = []
+    change = float(record.get("volume_change_percent", 0.0))
+    if abs(change) > VOLUME_WARNING_PERCENT:
+        out.append(f"volume changed by {change:.2f} % (more than {VOLUME_WARNING_PERCENT} %)")
+    if not record.get("converged", True):
+        worst = max((p["residual_penetration"] for p in record.get("pairs", {}).values()), default=0.0)
+        out.append(f"did not converge (iteration or displacement limit); residual penetration {worst:.3g}")
+    if record.get("clamped_nodes", 0):
+        out.append(f"{record['clamped_nodes']} nodes reached the displacement limit")
+    return out
 
 T = TypeVar("T")
 

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from wovenflow.contact.depenetrate import skin_moves
+from wovenflow.contact.depenetrate import skin_moves, warnings_for
 from wovenflow.contact.follow import fiber_alignment, harmonic_extension, mesh_edges
 from wovenflow.contact.params import read_params
 from wovenflow.contact.skin import mesh_skin
@@ -103,6 +103,7 @@ def depenetrate_mesh(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mappi
     before = mesh_volume(mesh.nodes, mesh)
     if not moves.any():
         record.update(volume_change_percent=0.0, interior_nodes_moved=0)
+        record["warnings"] = warnings_for(record)
         return mesh.with_nodes(np.array(mesh.nodes), {"depenetration": record})
     skin_displacement = moves[:, None] * skin.direction
     edges = mesh_edges(mesh.hexahedra, mesh.wedges)
@@ -133,4 +134,5 @@ def depenetrate_mesh(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mappi
         volume_change_percent=100.0 * (after - before) / before if before else 0.0,
         interior_nodes_moved=int(np.count_nonzero(np.linalg.norm(displacement[interior], axis=1) > 0.0)),
     )
+    record["warnings"] = warnings_for(record)
     return mesh.with_nodes(nodes, {"depenetration": record})

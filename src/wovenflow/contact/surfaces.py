@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from wovenflow.contact.depenetrate import skin_moves
+from wovenflow.contact.depenetrate import skin_moves, warnings_for
 from wovenflow.contact.params import read_params
 from wovenflow.contact.skin import surface_skin
 from wovenflow.data.surfaces import TowSurface
@@ -54,4 +54,5 @@ def depenetrate_surface(tow: TowSurface, neighbours: Sequence[TowSurface], param
     before = tow.volume
     after = TowSurface(tow.name, tow.role, vertices, tow.faces, tow.major_axis).volume
     record["volume_change_percent"] = 100.0 * (after - before) / before if before else 0.0
+    record["warnings"] = warnings_for(record)
     return tow.with_vertices(vertices, {"depenetration": record})

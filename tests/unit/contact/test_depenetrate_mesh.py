@@ -23,7 +23,8 @@ def _solve_all(tows, params):
 @pytest.mark.parametrize("kind", ["cross", "parallel"])
 def test_overlap_removed_and_split_symmetrically(kind, params):
     a, b = _pair(kind)
-    assert overlap_volume(a, b) > 1e-3
+    before = overlap_volume(a, b)
+    assert before > 1e-3
     assert max_penetration(a, [b]) > 0.9 * DEPTH
     a2, b2 = _solve_all([a, b], params)
     # independent end-state checks against the *moved* neighbour
@@ -47,6 +48,11 @@ def test_overlap_removed_and_split_symmetrically(kind, params):
     assert rep["volume_change_percent"] == pytest.approx(100 * (mesh_volume(a2.nodes, a) / mesh_volume(a.nodes, a) - 1))
     assert rep["volume_change_percent"] < 0.0
     assert rep["pairs"]["b"]["initial_penetration"] > 0.9 * DEPTH
+    # each tow gives up about half the shared volume (more where the nodes move obliquely)
+    half_share = 50.0 * before / mesh_volume(a.nodes, a)
+    assert 0.8 * half_share < -rep["volume_change_percent"] < 2.5 * half_share
+    warned = any("volume changed" in w for w in rep["warnings"])
+    assert warned == (abs(rep["volume_change_percent"]) > 2.0)
 
 
 def test_result_does_not_depend_on_neighbour_order(params):
@@ -110,3 +116,10 @@ def test_displacement_bound_is_respected(params):
     assert d.max() <= 0.02 * 2 * R * 1.05
     rep = a2.report["depenetration"]
     assert rep["clamped_nodes"] > 0 and not rep["converged"]
+
+
+def test_volume_change_past_two_percent_is_flagged(params):
+    a, b = _pair("parallel", depth=0.16, n_along=10)
+    rep = depenetrate_mesh(a, [b], params).report["depenetration"]
+    assert rep["volume_change_percent"] < -2.0
+    assert any("volume changed" in w for w in rep["warnings"])

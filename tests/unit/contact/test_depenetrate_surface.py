@@ -3,6 +3,7 @@ import numpy as np
 from wovenflow.contact import depenetrate_surface, overlap_volume
 from wovenflow.contact.checks import closed_skin
 from wovenflow.contact.pairs import signed_distances
+from wovenflow.data.surfaces import TowSurface
 from wovenflow.testing.meshes import cylinder_tow_mesh
 from wovenflow.testing.meshes import skin_surface as surface_of
 
@@ -35,3 +36,17 @@ def test_switch_off_returns_the_input(params):
     a2 = depenetrate_surface(a, [b], params)
     assert np.array_equal(a2.vertices, a.vertices)
     assert a2.report["depenetration"] == {"skipped": True}
+
+
+def test_neighbour_with_a_small_hole(params):
+    """The winding-number inside test still sees the holed neighbour's inside."""
+    a, b = _surfaces()
+    centroids = b.vertices[b.faces].mean(axis=1)
+    far_end = np.flatnonzero(centroids[:, 1] > 1.45)[:2]  # two triangles of b's far cap
+    holed = TowSurface(b.name, b.role, b.vertices, np.delete(b.faces, far_end, axis=0), b.major_axis)
+    a2 = depenetrate_surface(a, [holed], params)
+    b2 = depenetrate_surface(holed, [a], params)
+    closed_b2 = TowSurface(b.name, b.role, b2.vertices, b.faces, b.major_axis)
+    assert overlap_volume(a2, closed_b2) == 0.0
+    assert a2.report["depenetration"]["nodes_moved"] > 0
+
