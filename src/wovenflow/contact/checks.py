@@ -11,7 +11,7 @@ from wovenflow.data.towmesh import TowMesh
 from wovenflow.engines import manifold
 from wovenflow.engines.winding import point_mesh_distances, winding_numbers
 
-__all__ = ["closed_skin", "max_penetration", "overlap_volume"]
+__all__ = ["closed_skin", "max_penetration", "overlap_table", "overlap_volume"]
 
 
 def closed_skin(tow: TowMesh | TowSurface) -> tuple[np.ndarray, np.ndarray]:
@@ -51,3 +51,24 @@ def overlap_volume(a: TowMesh | TowSurface, b: TowMesh | TowSurface) -> float:
     Exactly 0.0 when the skins are disjoint or only touch.
     """
     return float(manifold.overlap_volume(closed_skin(a), closed_skin(b)))
+
+
+def overlap_table(tows: Sequence[TowMesh | TowSurface], grow: float = 0.0) -> dict[str, float]:
+    """Shared volume of every pair of tows whose bounding boxes (grown by ``grow``) meet.
+
+    Returns ``{"a|b": volume}`` with names in sorted order (pairs whose boxes do not meet are left out:
+    their shared volume is 0). For the global before/after record of the de-penetration.
+    """
+    skins = [closed_skin(t) for t in tows]
+    boxes = [np.stack([p.min(axis=0) - grow, p.max(axis=0) + grow]) for p, _ in skins]
+    pairs = [
+        (i, j)
+        for i in range(len(tows))
+        for j in range(i + 1, len(tows))
+        if np.all(boxes[i][0] <= boxes[j][1]) and np.all(boxes[j][0] <= boxes[i][1])
+    ]
+    if not pairs:
+        return {}
+    volumes, _ = manifold.pairwise_overlap_volumes(skins, np.array(pairs, dtype=np.int64))
+    table = {"|".join(sorted((tows[i].name, tows[j].name))): float(v) for (i, j), v in zip(pairs, volumes, strict=True)}
+    return dict(sorted(table.items()))

@@ -21,3 +21,14 @@ def test_max_penetration_is_the_depth_of_the_deepest_node():
     far = box_tow_mesh((5, 5, 5), (6, 6, 6), (1, 1, 1), name="far")
     assert max_penetration(a, [far]) == 0.0
     assert max_penetration(a, []) == 0.0
+
+
+def test_overlap_table_lists_meeting_pairs():
+    from wovenflow.contact.checks import overlap_table
+
+    a = box_tow_mesh((0, 0, 0), (1, 1, 1), (2, 2, 2), name="a")
+    b = box_tow_mesh((0.8, -1, 0.25), (2, 2, 2), (3, 3, 3), name="b")
+    far = box_tow_mesh((5, 5, 5), (6, 6, 6), (1, 1, 1), name="far")
+    table = overlap_table([b, far, a])
+    assert list(table) == ["a|b"]
+    assert table["a|b"] == pytest.approx(0.15, rel=1e-9)
