@@ -160,12 +160,3 @@ def cmd_verify(args: argparse.Namespace) -> int:
     else:
         print_table([result], ("direction", "modulus", "voigt", "reuss", "tow_volume_fraction", "seconds"), title="CalculiX check")
     return 0
-
-
-def cmd_report(args: argparse.Namespace) -> int:
-    """``wovenflow report OUT_DIR``: rebuild the report from the store (nothing recomputed)."""
-    from wovenflow.cli.report import regenerate
-
-    for path in regenerate(Path(args.out_dir), store=args.store):
-        print(path)
-    return 0

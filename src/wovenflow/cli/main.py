@@ -72,10 +72,6 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("verify", help="solve model_ccx.inp with CalculiX and report the effective modulus")
     p.add_argument("out_dir")
     p.add_argument("--json", action="store_true")
-
-    p = sub.add_parser("report", help="regenerate the report of an output folder from the store")
-    p.add_argument("out_dir")
-    p.add_argument("--store")
     return parser
 
 
