@@ -125,7 +125,10 @@ def depenetrate_mesh(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mappi
     if inverted_after > inverted_before:
         raise MeshQualityError(
             f"de-penetration inverted {inverted_after - inverted_before} elements "
-            f"(largest skin move {record['max_displacement']:.4g})",
+            f"(largest skin move {record['max_displacement']:.4g}, deepest overlap "
+            f"{max((q['initial_penetration'] for q in record['pairs'].values()), default=0.0):.4g}): the "
+            "tows overlap too deeply for node moves; fix the input geometry, keep "
+            "contact.depenetrate_surfaces on, or lower contact.max_displacement",
             tow=mesh.name,
         )
     after = mesh_volume(nodes, mesh)

@@ -123,3 +123,12 @@ def test_volume_change_past_two_percent_is_flagged(params):
     rep = depenetrate_mesh(a, [b], params).report["depenetration"]
     assert rep["volume_change_percent"] < -2.0
     assert any("volume changed" in w for w in rep["warnings"])
+
+
+def test_too_deep_an_overlap_is_a_mesh_quality_error(params):
+    from wovenflow.errors import MeshQualityError
+
+    a = cylinder_tow_mesh(R, R, L, axis=(1, 0, 0), n_along=20, name="a", role="warp")
+    steep = cylinder_tow_mesh(R, R, L, axis=(0, 0.6, 0.8), center=(0.8, 0, 0.95), n_along=20, name="c", role="weft")
+    with pytest.raises(MeshQualityError, match="inverted"):
+        depenetrate_mesh(a, [steep], params)
