@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from wovenflow.data.surfaces import TowSurface
 from wovenflow.data.towmesh import TowMesh
@@ -193,20 +194,21 @@ def sample_points(triangles: np.ndarray, v: int) -> tuple[np.ndarray, np.ndarray
 
 
 def node_sections(mesh: TowMesh, nodes: np.ndarray) -> np.ndarray:
-    """(k,) int64 index of the section (``profile_centroids``) each point lies on (nearest section plane)."""
+    """(k,) int64 index of the section (``profile_centroids``) each point lies on.
+
+    Among the four nearest section centroids (a far section's plane may pass near a node of a curved
+    tow), the one whose plane is nearest.
+    """
     centroids = mesh.profile_centroids
-    tangents = mesh.profile_axes[:, 0, :]
     if len(centroids) == 0:
         return np.zeros(len(nodes), dtype=np.int64)
-    offset = nodes[:, None, :] - centroids[None, :, :]
-    along = np.abs(np.einsum("kpj,pj->kp", offset, tangents))
-    radial = np.linalg.norm(offset, axis=2)
-    # among the few nearest centroids (a far section's plane may pass near a node of a curved tow),
-    # the section whose plane is nearest
     near = min(4, len(centroids))
-    candidates = np.argsort(radial, axis=1, kind="stable")[:, :near]
-    best = np.argmin(np.take_along_axis(along, candidates, axis=1), axis=1)
-    return candidates[np.arange(len(nodes)), best].astype(np.int64)
+    _, candidates = cKDTree(centroids).query(nodes, k=near)
+    candidates = np.asarray(candidates, dtype=np.int64).reshape(len(nodes), near)
+    offset = nodes[:, None, :] - centroids[candidates]
+    along = np.abs(np.einsum("kcj,kcj->kc", offset, mesh.profile_axes[candidates, 0, :]))
+    best = np.argmin(along, axis=1)
+    return candidates[np.arange(len(nodes)), best]
 
 
 def _finish(
