@@ -16,7 +16,7 @@ from wovenflow.errors import GeometryError
 from wovenflow.tows.centerline import pick_loop
 from wovenflow.tows.slicing import Loop, Slicer, plane_basis, polygon_area_centroid
 
-__all__ = ["EndPlane", "Patches", "Plane", "find_end", "flat_patches"]
+__all__ = ["EndPlane", "Patches", "Plane", "find_end", "flat_patches", "reaches_end"]
 
 #: Plane groups examined as caps of one end (nearest first).
 MAX_PATCHES = 32
@@ -149,3 +149,14 @@ def find_end(
     if loop is None:
         raise GeometryError("no section near the tow end", tow=tow, where=label)
     return EndPlane(origin, tau, loop, "trimmed")
+
+
+def reaches_end(loop: Loop, ends: tuple[EndPlane, ...]) -> bool:
+    """True when the loop touches or crosses an end plane near its end profile (cut short by a cap)."""
+    tol = 1e-6 * float(np.sqrt(loop.area))
+    for e in ends:
+        reach = 1.5 * float(np.linalg.norm(e.loop.points - e.loop.centroid, axis=1).max())
+        near = np.linalg.norm(loop.points - e.loop.centroid, axis=1) < reach
+        if (((loop.points - e.origin) @ e.normal > -tol) & near).any():
+            return True
+    return False

@@ -19,8 +19,9 @@ from wovenflow.data.profiles import TowProfiles
 from wovenflow.data.surfaces import TowSurface
 from wovenflow.errors import GeometryError, InputError
 from wovenflow.tows.centerline import initial_centerline, pick_loop, resample_polyline, tangents
-from wovenflow.tows.ends import EndPlane, find_end, flat_patches
+from wovenflow.tows.ends import EndPlane, find_end, flat_patches, reaches_end
 from wovenflow.tows.frames import profile_frames
+from wovenflow.tows.realign import end_tangent, realign
 from wovenflow.tows.slicing import Loop, Slicer
 
 __all__ = ["tow_profiles"]
@@ -43,55 +44,24 @@ def _between(points: np.ndarray, start: EndPlane, stop: EndPlane) -> np.ndarray:
 
 
 def _slice_interior(
-    slicer: Slicer, points: np.ndarray, normals: np.ndarray, tow: str
-) -> list[Loop]:
+    slicer: Slicer, points: np.ndarray, normals: np.ndarray, tow: str, ends: tuple[EndPlane, ...]
+) -> tuple[np.ndarray, list[Loop]]:
+    """Cut the interior profiles; returns which points are kept (ends always) and their loops.
+
+    Profiles cut short by an end plane (near an oblique cap) are dropped: the slab next to the cap is
+    then longer than the others.
+    """
+    keep = np.ones(len(points), dtype=bool)
     loops: list[Loop] = []
     for k in range(1, len(points) - 1):
         loop = pick_loop(slicer.section(points[k], normals[k]), points[k], normals[k], points[k])
         if loop is None:
             raise GeometryError("the profile plane misses the tow", tow=tow, where=f"profile {k}")
+        if reaches_end(loop, ends):
+            keep[k] = False
+            continue
         loops.append(loop)
-    return loops
-
-
-#: The tube axis of a loop (see :class:`~wovenflow.tows.slicing.Loop`) replaces the centerline normal only
-#: when its eigenvalue ratio is below this and it is within :data:`AXIS_MAX_DEG` of the centerline normal.
-AXIS_RATIO_MAX = 0.3
-AXIS_MAX_DEG = 30.0
-
-
-def _trusted_axis(loop: Loop, guess: np.ndarray) -> np.ndarray:
-    """The loop's tube axis oriented like ``guess`` when trustworthy, else ``guess``."""
-    axis = loop.tube_axis if loop.tube_axis @ guess >= 0 else -loop.tube_axis
-    if loop.axis_ratio < AXIS_RATIO_MAX and axis @ guess >= np.cos(np.radians(AXIS_MAX_DEG)):
-        return axis
-    return guess
-
-
-def _realign(
-    slicer: Slicer, points: np.ndarray, normals: np.ndarray, loops: list[Loop]
-) -> tuple[list[Loop], np.ndarray, int]:
-    """Re-cut each interior profile normal to the local tube axis where that axis is trusted.
-
-    The chord-based normal is off by about a quarter of a segment's turning where a straight run enters
-    a bend; the tube axis is not. Returns the loops, all normals and how many profiles changed.
-    """
-    normals = normals.copy()
-    out: list[Loop] = []
-    changed = 0
-    for k, loop in enumerate(loops, start=1):
-        axis = _trusted_axis(loop, normals[k])
-        if axis is normals[k] or axis @ normals[k] > 1 - 1e-12:
-            out.append(loop)
-            continue
-        new = pick_loop(slicer.section(points[k], axis), points[k], axis, points[k])
-        if new is None:
-            out.append(loop)
-            continue
-        out.append(new)
-        normals[k] = axis
-        changed += 1
-    return out, normals, changed
+    return keep, loops
 
 
 def _refine(
@@ -111,8 +81,9 @@ def _refine(
         new_segments = max(1, round(length / h))
         points = resample_polyline(line, new_segments + 1)
         normals = tangents(points)
-        loops = _slice_interior(slicer, points, normals, name)
-        new_line = np.concatenate([[start.loop.centroid], [lp.centroid for lp in loops], [stop.loop.centroid]])
+        keep, loops = _slice_interior(slicer, points, normals, name, (start, stop))
+        points, normals = points[keep], normals[keep]
+        new_line = np.array([start.loop.centroid, *[lp.centroid for lp in loops], stop.loop.centroid])
         move = float(np.linalg.norm(new_line - points, axis=1).max())
         history.append(move)
         same = new_segments == segments
@@ -176,18 +147,14 @@ def tow_profiles(surface: TowSurface, params: Mapping[str, Any]) -> TowProfiles:
         line = np.concatenate([[start.loop.centroid], _between(line[1:-1], start, stop), [stop.loop.centroid]])
         points, normals, loops, line, more, converged = _refine(slicer, line, start, stop, h, iterations, tolerance, name)
         history += more
-    loops, normals, realigned = _realign(slicer, points, normals, loops)
+    delta = 0.25 * h
+    loops, normals, realigned = realign(slicer, points, normals, loops, delta, (start, stop))
     all_loops = [start.loop, *loops, stop.loop]
     centroids = np.array([lp.centroid for lp in all_loops])
     frame_normals = normals.copy()
-    c = centroids
-    ends = (
-        (0, start.loop, -3 * c[0] + 4 * c[1] - c[2] if len(c) > 2 else c[1] - c[0]),
-        (-1, stop.loop, 3 * c[-1] - 4 * c[-2] + c[-3] if len(c) > 2 else c[-1] - c[-2]),
-    )
-    for index, loop, guess in ends:
-        guess = guess / np.linalg.norm(guess)
-        frame_normals[index] = _trusted_axis(loop, guess)
+    along = tangents(centroids)
+    frame_normals[0] = end_tangent(slicer, start, along[0], delta)
+    frame_normals[-1] = end_tangent(slicer, stop, along[-1], delta)
     axes, counts = profile_frames(frame_normals, [lp.points for lp in all_loops])
     flat, offsets = ragged_join([lp.points for lp in all_loops], np.float64, (3,))
     report = {

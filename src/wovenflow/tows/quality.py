@@ -11,6 +11,7 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from scipy.interpolate import CubicSpline
 
 from wovenflow.data.elements import hex_corner_jacobians
 from wovenflow.data.surfaces import TowSurface
@@ -69,6 +70,19 @@ def _aspect(nodes: np.ndarray, cells: np.ndarray, edges: np.ndarray) -> np.ndarr
     return length.max(axis=1) / np.maximum(length.min(axis=1), 1e-300)
 
 
+def _centerline_angles(centroids: np.ndarray, axis1: np.ndarray) -> np.ndarray:
+    """Angles (degrees) between ``axis1`` (p, 3) and a chord-length cubic spline through ``centroids``."""
+    if len(centroids) < 3:
+        d = np.diff(centroids, axis=0)
+        tangent = np.repeat(d / np.linalg.norm(d, axis=1, keepdims=True), len(centroids), axis=0)[: len(centroids)]
+    else:
+        s = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(centroids, axis=0), axis=1))])
+        tangent = CubicSpline(s, centroids, bc_type="not-a-knot")(s, 1)
+        tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
+    cos = np.einsum("ij,ij->i", tangent, axis1)
+    return np.degrees(np.arccos(np.clip(cos, -1.0, 1.0)))
+
+
 def _sweep_angle(mesh: TowMesh) -> float:
     """Max angle (degrees) between axis 1 and the mean section-to-section edge of each element."""
     dirs = []
@@ -94,10 +108,10 @@ def tow_mesh_quality(mesh: TowMesh, surface: TowSurface) -> dict[str, Any]:
     ``scaled_jacobian_mean``, ``aspect_ratio_max``, ``volume``, ``surface_volume``, ``volume_error``
     (relative), ``tow_width``, ``skin_distance_max`` (two-sided: skin nodes, edge and face midpoints to
     the surface, surface vertices to the skin), ``skin_distance_rel`` (over the tow width),
-    ``axis1_tangent_angle_max_deg`` (axis 1 of each element vs. the element's own fiber direction, the
-    mean of its edges from one section to the next), ``axis1_centerline_angle_max_deg`` (axis 1 of each
-    profile vs. the centroid polyline; chord-limited at bends, about a quarter of a segment's turning
-    where a straight run enters a bend), ``orthonormal_error_max``.
+    ``axis1_tangent_angle_max_deg`` (axis 1 of each profile vs. the tangent of a cubic spline through
+    the profile centroids), ``element_sweep_angle_max_deg`` (axis 1 of each element vs. the mean of its
+    edges from one section to the next: grows with the turning per segment in bends and with the twist
+    of the section, whose outer edges spiral), ``orthonormal_error_max``.
     """
     nodes = mesh.nodes
     jac = np.concatenate([hex_corner_jacobians(nodes, mesh.hexahedra).ravel(), wedge_corner_jacobians(nodes, mesh.wedges).ravel()])
@@ -117,13 +131,7 @@ def tow_mesh_quality(mesh: TowMesh, surface: TowSurface) -> dict[str, Any]:
     seeds = mesh.profile_seeds
     across = np.einsum("psk,pk->ps", seeds - mesh.profile_centroids[:, None], mesh.profile_axes[:, 1])
     width = float((across.max(axis=1) - across.min(axis=1)).max())
-    c = mesh.profile_centroids
-    seg = np.diff(c, axis=0)
-    tangent = np.empty_like(c)
-    tangent[0], tangent[-1] = seg[0], seg[-1]
-    tangent[1:-1] = seg[:-1] / np.linalg.norm(seg[:-1], axis=1, keepdims=True) + seg[1:] / np.linalg.norm(seg[1:], axis=1, keepdims=True)
-    tangent /= np.linalg.norm(tangent, axis=1, keepdims=True)
-    angle = np.degrees(np.arccos(np.clip(np.einsum("ij,ij->i", tangent, mesh.profile_axes[:, 0]), -1.0, 1.0)))
+    angle = _centerline_angles(mesh.profile_centroids, mesh.profile_axes[:, 0])
     gram = np.einsum("mij,mkj->mik", mesh.orientations, mesh.orientations) - np.eye(3)
     surface_volume = surface.volume
     return {
@@ -140,8 +148,8 @@ def tow_mesh_quality(mesh: TowMesh, surface: TowSurface) -> dict[str, Any]:
         "tow_width": width,
         "skin_distance_max": float(max(there.max(), back.max())),
         "skin_distance_rel": float(max(there.max(), back.max()) / width) if width > 0 else float("nan"),
-        "axis1_tangent_angle_max_deg": _sweep_angle(mesh),
-        "axis1_centerline_angle_max_deg": float(angle.max()),
+        "axis1_tangent_angle_max_deg": float(angle.max()),
+        "element_sweep_angle_max_deg": _sweep_angle(mesh),
         "orthonormal_error_max": float(np.abs(gram).max()) if len(gram) else 0.0,
     }
 

@@ -6,7 +6,9 @@ import numpy as np
 import pytest
 
 from wovenflow.data.elements import HEX8_FACES, WEDGE6_QUAD_FACES, WEDGE6_TRI_FACES
+from wovenflow.data.surfaces import TowSurface
 from wovenflow.errors import InputError
+from wovenflow.geometry.tube import tube_mesh
 from wovenflow.testing.geometries import elliptic_tube
 from wovenflow.tows.profiles import tow_profiles
 from wovenflow.tows.section import section_topology
@@ -139,3 +141,35 @@ def test_bad_parameters_are_input_errors():
     for bad in ({"perimeter_seeds": 42}, {"through_thickness": 3}, {"section_mesh": "tets"}):
         with pytest.raises(InputError):
             sweep_tow(tow, profiles, {**PARAMS, **bad})
+
+
+def ribbon(twist_deg: float, length: float = 3.0, n: int = 64, rings: int = 31):
+    """Straight ribbon (0.5 x 0.1 semi-axes) whose section turns by ``twist_deg`` along x."""
+    t = 2 * np.pi * np.arange(n) / n
+    out = []
+    for x in np.linspace(0.0, length, rings):
+        a = np.radians(twist_deg) * x / length
+        u, v = 0.5 * np.cos(t), 0.1 * np.sin(t)
+        out.append(np.stack([np.full(n, x), u * np.cos(a) - v * np.sin(a), u * np.sin(a) + v * np.cos(a)], axis=1))
+    vertices, faces = tube_mesh(np.array(out))
+    return TowSurface("ribbon", "tow", vertices, faces, np.array([1.0, 0.0, 0.0]))
+
+
+def test_twisted_ribbon_axis_2_follows_the_twist_and_axis_1_the_tow():
+    tow = ribbon(90.0)
+    mesh = mesh_of(tow)
+    assert corner_jacobians(mesh).min() > 0.5
+    assert np.allclose(mesh.profile_axes[:, 0], [1, 0, 0], atol=1e-6)
+    a2 = mesh.profile_axes[:, 1]
+    angle = np.degrees(np.arctan2(a2[:, 2], a2[:, 1]))
+    expected = 90.0 * mesh.profile_centroids[:, 0] / 3.0
+    assert np.abs(angle - expected).max() < 1.0
+    assert abs(mesh.report["quality"]["volume_error"]) < 0.01
+
+
+def test_a_tow_shorter_than_one_element_is_one_slab():
+    tow = elliptic_tube(0.5, 0.1, 0.12, n_around=64, n_along=3)
+    mesh = mesh_of(tow)
+    assert len(mesh.profile_centroids) == 2
+    assert len(mesh.hexahedra) == len(section_topology(40, 2).quads)
+    assert mesh.report["quality"]["volume"] == pytest.approx(tow.volume, rel=0.01)
