@@ -126,7 +126,8 @@ def local_thickness(
     The smaller of the chord from the point along ``direction`` through the tow and the diameter of the
     largest ball centred at the chord's midpoint. The chord comes from a vectorised ray march: winding numbers (against the skin ``points``/``triangles``) of
     ``start + t * direction`` on a geometric grid of ``t`` up to the skin's largest bounding-box extent,
-    then ``bisections`` bisection steps on the first exit. Rays that never leave get the largest extent.
+    then ``bisections`` bisection steps on the first exit. Rays that never leave get the largest extent;
+    rays that never enter (a direction pointing out of the tow) get 0.
     ``start`` defaults to ``points`` (then ``direction`` is (v, 3)).
     """
     extent = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
@@ -153,8 +154,12 @@ def local_thickness(
     chord = 0.5 * (lo + hi)
     # the tow's thickness there: the diameter of the largest ball at the chord's midpoint (a chord along
     # the width of a flat tow is long, but the tow is thin)
-    radius, _, _ = point_mesh_distances(points, triangles, origin + 0.5 * chord[:, None] * direction)
-    return np.minimum(chord, 2.0 * radius)
+    middle = origin + 0.5 * chord[:, None] * direction
+    radius, _, _ = point_mesh_distances(points, triangles, middle)
+    ball_inside = winding_numbers(points, triangles, middle) > 0.5
+    thickness = np.where(ball_inside, np.minimum(chord, 2.0 * radius), chord)
+    # a ray that never enters the tow (a direction that points out, at a sharp corner): no room to move
+    return np.where(entered[:, -1], thickness, 0.0)
 
 
 def unique_edges(triangles: np.ndarray) -> np.ndarray:
