@@ -6,9 +6,16 @@ tasks, run in any order, give an interpenetration-free whole. :mod:`wovenflow.co
 the end state independently.
 """
 
-from wovenflow.contact.checks import max_penetration, overlap_volume
+from wovenflow.contact.checks import max_penetration, overlap_table, overlap_volume
 from wovenflow.contact.meshes import depenetrate_mesh
 from wovenflow.contact.surfaces import depenetrate_surface
 from wovenflow.contact.touch import detect_touch
 
-__all__ = ["depenetrate_mesh", "depenetrate_surface", "detect_touch", "max_penetration", "overlap_volume"]
+__all__ = [
+    "depenetrate_mesh",
+    "depenetrate_surface",
+    "detect_touch",
+    "max_penetration",
+    "overlap_table",
+    "overlap_volume",
+]
