@@ -1,10 +1,13 @@
 """Stage ``tow_profiles``: centerline, profile planes, profiles and material frames of one tow.
 
 Seed paper, "Tows" (figure 6): centroids of sections normal to the major axis give a first centerline;
-it is refined by re-slicing normal to the current centerline until the centroids stop moving (binders
-that turn through the thickness need this); it is resampled uniformly at the fiber-direction element
-size; each profile is the section normal to the average of the adjacent centerline segments; PCA of a
-profile gives axis 2. Tows that end in a flat cap (clipped by the domain) get end profiles on the cap.
+it is refined by re-slicing normal to the current centerline (the average of the adjacent segments),
+resampled uniformly at the fiber-direction element size, until the centroids stop moving (binders that
+turn through the thickness need this; a plane cutting the tow twice keeps the loop holding the predicted
+point). Each profile is then re-cut normal to the local tangent from two sections a quarter element
+either side (:mod:`wovenflow.tows.realign`); PCA of a profile gives axis 2 (:mod:`wovenflow.tows.frames`).
+Tows that end in a flat cap (clipped by the domain) get end profiles on the cap
+(:mod:`wovenflow.tows.ends`); interior profiles that an oblique cap would cut short are dropped.
 """
 
 from __future__ import annotations
@@ -137,7 +140,7 @@ def tow_profiles(surface: TowSurface, params: Mapping[str, Any]) -> TowProfiles:
     stop = find_end(slicer, patches, first[-1], first[-2], middle, h, section_area, name, "end")
     line = np.concatenate([[start.loop.centroid], _between(first, start, stop), [stop.loop.centroid]])
     points, normals, loops, line, history, converged = _refine(slicer, line, start, stop, h, iterations, tolerance, name)
-    if "trimmed" in (start.kind, stop.kind):
+    if "trimmed" in (start.kind, stop.kind) and len(line) >= 4:
         # a rounded end: look again along the refined centerline, whose end direction is better
         middle = line[len(line) // 2]
         if start.kind == "trimmed":
