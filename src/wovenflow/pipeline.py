@@ -117,7 +117,7 @@ def model_requests(workflow: Workflow, neighbours: NeighbourGraph) -> list[NodeR
     moving = touching = contact
     tows = workflow.tows.model_dump(mode="json")
     profile_params = {k: tows[k] for k in ("fiber_element_size", "centerline_iterations", "centerline_tolerance")}
-    mesh_params = {k: tows[k] for k in ("perimeter_seeds", "through_thickness", "section_mesh")}
+    mesh_params = {k: tows[k] for k in ("perimeter_seeds", "through_thickness", "section_mesh", "preserve_section_area")}
     requests: list[NodeRequest] = []
     for name in neighbours.names:
         near = neighbours.neighbours_of(name)

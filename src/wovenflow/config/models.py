@@ -98,9 +98,12 @@ class TowsConfig(_Frozen):
     fiber_element_size: PositiveFloat = Field(0.2, description="Element length along the fibers (length units)")
     perimeter_seeds: PositiveInt = Field(40, ge=8, description="Seeds around each profile (multiple of 4)")
     through_thickness: Literal[2, 4] = Field(2, description="Elements through the tow thickness")
-    section_mesh: Literal["quad", "mixed"] = Field(
-        "quad", description="'quad': all-quad sections (C3D8R only, CompDam-safe); 'mixed': triangles near high curvature"
+    section_mesh: Literal["quad", "mixed", "block"] = Field(
+        "quad",
+        description="'quad': all-quad sections (C3D8R only, CompDam-safe); 'mixed': the paper's triangles near high "
+        "curvature (C3D6 wedges); 'block': one structured rectangle (for comparison)",
     )
+    preserve_section_area: bool = Field(True, description="Push seeds outward so each section keeps its profile's area")
     centerline_iterations: PositiveInt = Field(5, description="Maximum re-slicing passes of the centerline")
     centerline_tolerance: PositiveFloat = Field(0.05, description="Convergence, relative to fiber_element_size")
     max_elements: PositiveInt = Field(20_000_000, description="Refuse a run whose estimated tow element count exceeds this")
