@@ -7,6 +7,7 @@ object ``wovenflow run --json`` prints, schema ``data_schemas/run.schema.json``)
 
 from __future__ import annotations
 
+import contextlib
 import datetime as _dt
 import json
 import os
@@ -127,10 +128,8 @@ class _Run:
         return plan
 
     def execute(self, plan: Plan, get: Any) -> None:
-        if self.progress is not None:
-            with ProgressPoller(self.store, self.run_id, plan, self.progress):
-                self.results.update(run_plan(plan, self.store, self.run_id, get, self.options))
-        else:
+        poller = ProgressPoller(self.store, self.run_id, plan, self.progress) if self.progress else contextlib.nullcontext()
+        with poller:
             self.results.update(run_plan(plan, self.store, self.run_id, get, self.options))
 
     def failed_labels(self) -> set[str]:

@@ -7,7 +7,6 @@ patch order: matrix patch first, then partners by tow index). Element numbering 
 
 from __future__ import annotations
 
-import copy
 import time
 from collections.abc import Mapping, Sequence
 from typing import Any
@@ -21,19 +20,10 @@ from wovenflow.assembly.ties import ccx_ties, cohesive_master
 from wovenflow.data import DomainSurface, MatrixMesh, TowMesh, TowTouch
 from wovenflow.data.arrays import ragged_join
 from wovenflow.data.model import PART_COHESIVE, PART_MATRIX, PART_TOW, AssembledModel
+from wovenflow.data.payload import jsonable
 from wovenflow.errors import GeometryError, InputError
 
 __all__ = ["assemble"]
-
-
-def _jsonable(value: Any) -> Any:
-    if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
-    if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
-    if isinstance(value, np.generic):
-        return value.item()
-    return copy.deepcopy(value)
 
 
 def assemble(
@@ -185,9 +175,9 @@ def assemble(
     tie_arrays = pack(ties)
     cc_arrays = pack(cc)
     settings = {
-        "materials": _jsonable(params["materials"]),
-        "assembly": _jsonable(params["assembly"]),
-        "analysis": _jsonable(analysis),
+        "materials": jsonable(params["materials"]),
+        "assembly": jsonable(params["assembly"]),
+        "analysis": jsonable(analysis),
         "load": {
             "axis": axis, "direction": "xyz"[axis], "fixed_side": fixed_side, "loaded_side": loaded_side,
             "constraint": constraint, "length": float(extent[axis]),

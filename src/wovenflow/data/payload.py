@@ -14,7 +14,7 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-__all__ = ["ARTIFACT_TYPES", "decode", "encode", "register"]
+__all__ = ["ARTIFACT_TYPES", "decode", "encode", "jsonable", "register"]
 
 #: Registered container classes by name.
 ARTIFACT_TYPES: dict[str, type] = {}
@@ -30,11 +30,12 @@ def register(cls: type[T]) -> type[T]:
     return cls
 
 
-def _jsonable(value: Any) -> Any:
+def jsonable(value: Any) -> Any:
+    """Plain JSON-able copy: mappings to dicts with str keys, tuples to lists, numpy scalars to Python."""
     if isinstance(value, Mapping):
-        return {str(k): _jsonable(v) for k, v in value.items()}
+        return {str(k): jsonable(v) for k, v in value.items()}
     if isinstance(value, (list, tuple)):
-        return [_jsonable(v) for v in value]
+        return [jsonable(v) for v in value]
     if isinstance(value, np.generic):
         return value.item()
     return value
@@ -52,7 +53,7 @@ def encode(obj: Any) -> tuple[dict[str, np.ndarray], dict[str, Any]]:
         if isinstance(value, np.ndarray):
             arrays[field.name] = value
         else:
-            attrs[field.name] = _jsonable(value)
+            attrs[field.name] = jsonable(value)
     return arrays, attrs
 
 
