@@ -1,5 +1,5 @@
-# The seed paper's 3D orthogonal unit cell (2.56 / 2.88 mm spacings, 8 warp layers, one binder per dent,
-# plate ~3.2 mm) at the paper's 0.2 mm element size. Used by `make bench`.
+# The seed paper's 3D orthogonal unit cell, 98 tows (4 warp stacks of 8, 7 weft columns of 9, 3 binders;
+# 2.56 / 2.88 mm spacings, 20.16 x 10.24 x 3.3 mm) at the paper's 0.2 mm element size. Used by `make bench`.
 name: orthogonal_3d_paper
 units: mm
 geometry:

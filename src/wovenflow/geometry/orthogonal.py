@@ -6,16 +6,26 @@ Layout (all lengths in the workflow unit, defaults in mm):
 * ``columns`` weft columns along x (pitch ``weft_spacing``), each ``weft_layers`` straight wefts along y
   (``weft_layers = warp_layers + 1``: layers alternate weft, warp, weft, ... weft from the bottom);
 * one binder per dent (the space beside each warp stack), running along x: it floats over
-  ``binder_float`` weft columns on the top face, turns 90 deg down through the thickness in the gap
-  between two columns, floats under the next ``binder_float`` columns and turns back up. Binders in
-  neighbouring dents are in opposite phase. Verticals sit at the gaps ``x = (k f + f // 2) weft_spacing``
-  with ``f = binder_float``, never on the domain boundary (``columns`` must be a multiple of ``2 f``).
+  ``binder_float`` weft columns on the bottom face, turns 90 deg through the thickness in the gap
+  between two columns, floats over the other ``binder_period - binder_float`` columns of its repeat on
+  the top face and turns back. Per repeat of ``binder_period`` columns (0 = ``2 binder_float``) the
+  verticals sit at the gaps ``x = (k p + f // 2) weft_spacing`` and ``x = (k p + f // 2 + f) weft_spacing``
+  (``p = binder_period``, ``f = binder_float``), never on the domain boundary (``columns`` must be a
+  multiple of ``p``). Binders in neighbouring dents are in opposite phase.
+* ``binders = "every_dent"`` puts the dent after each stack (``stacks`` binders per cell);
+  ``"inner_dents"`` centres each stack in its pitch and cuts the box through the outer dents, so the
+  tessellated box holds ``n_stacks - 1`` binders (the dents between stacks).
 
 Layers are stacked with a clearance ``gap`` between touching sections; the domain is the box around
-the stack plus ``surface_margin`` at top and bottom. The preset ``"paper"`` is the seed paper's RUC:
-2.56 / 2.88 mm spacings, 8 warp layers, one binder per dent, warp/weft aspect ratio about 12, plate
-about 3.3 mm thick (the paper: 3.2 mm), tow volume fraction about 0.49; 72 tows (32 warps, 36 wefts,
-4 binders). The preset ``"small"`` (also the defaults) has 2 warp layers, 2 stacks, 4 columns: 18 tows.
+the stack plus ``surface_margin`` at top and bottom. The preset ``"paper"`` is the seed paper's RUC
+(98 tows): 2.56 / 2.88 mm spacings, 4 warp stacks of 8 warps (32), 7 weft columns of 9 wefts (63) and
+3 binders in the dents between the stacks; 20.16 x 10.24 mm, plate about 3.3 mm thick (the paper:
+3.2 mm), warp/weft aspect ratio about 12, tow volume fraction about 0.49. The warps (20.2 mm) are
+twice as long as the wefts (10.2 mm), as the paper's per-tow element counts (about 4,000 per warp
+and binder, half as many per weft, 257,000 in all at 0.2 mm) imply; the paper does not list its tow
+counts, and this split (32 + 63 + 3) is the one that gives 98 tows with 8 warp and 9 weft layers and
+that element ratio. The binders float under 3 and over 4 columns. The preset ``"small"`` (also the
+defaults) has 2 warp layers, 2 stacks, 4 columns: 18 tows.
 """
 
 from __future__ import annotations
@@ -43,6 +53,8 @@ ORTHOGONAL_DEFAULTS: dict[str, Any] = {
     "binder_width": 0.55,
     "binder_thickness": 0.2,
     "binder_float": 2,
+    "binder_period": 0,        # 0 = 2 * binder_float
+    "binders": "every_dent",   # or "inner_dents"
     "bend_radius": 0.45,
     "gap": 0.008,
     "section": "ellipse",
@@ -54,7 +66,8 @@ ORTHOGONAL_DEFAULTS: dict[str, Any] = {
 
 #: Named presets: parameter values applied under the user's own ``params``.
 ORTHOGONAL_PRESETS: dict[str, dict[str, Any]] = {
-    "paper": {"warp_layers": 8, "weft_layers": 9, "stacks": 4, "columns": 4},
+    "paper": {"warp_layers": 8, "weft_layers": 9, "stacks": 4, "columns": 7, "binder_float": 3,
+              "binder_period": 7, "binders": "inner_dents"},
     "small": {"warp_layers": 2, "weft_layers": 3, "stacks": 2, "columns": 4},
 }
 
@@ -78,12 +91,20 @@ def _layers(params: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, float, floa
     return np.array(weft_z), np.array(warp_z), bottom, top
 
 
+def _period(params: dict[str, Any]) -> int:
+    return int(params["binder_period"]) or 2 * int(params["binder_float"])
+
+
 def _check(params: dict[str, Any], tessellate: tuple[int, int]) -> None:
-    f = int(params["binder_float"])
+    f, p = int(params["binder_float"]), _period(params)
     if f < 2:
         raise ValueError("binder_float must be at least 2 (with 1 a binder would turn on the domain boundary)")
-    if int(params["columns"]) % (2 * f):
-        raise ValueError(f"columns must be a multiple of 2 * binder_float = {2 * f}, got {params['columns']}")
+    if f // 2 + f >= p:
+        raise ValueError(f"binder_period must exceed binder_float + binder_float // 2 = {f // 2 + f}, got {p}")
+    if int(params["columns"]) % p:
+        raise ValueError(f"columns must be a multiple of the binder period {p}, got {params['columns']}")
+    if params["binders"] not in ("every_dent", "inner_dents"):
+        raise ValueError(f"binders must be 'every_dent' or 'inner_dents', got {params['binders']!r}")
     if params["warp_width"] + params["binder_width"] + 2 * params["gap"] > params["warp_spacing"]:
         raise ValueError("warp_width + binder_width + 2 gap must not exceed warp_spacing")
     gap_x = params["weft_spacing"] - params["weft_width"]
@@ -91,7 +112,7 @@ def _check(params: dict[str, Any], tessellate: tuple[int, int]) -> None:
         raise ValueError("binder_thickness + 2 gap must fit between weft columns (weft_spacing - weft_width)")
     if 2 * params["bend_radius"] <= params["binder_thickness"]:
         raise ValueError("bend_radius must exceed binder_thickness / 2")
-    if 2 * params["bend_radius"] > params["weft_spacing"] * f:
+    if 2 * params["bend_radius"] > params["weft_spacing"] * min(f, p - f):
         raise ValueError("bend_radius too large for the binder float length")
 
 
@@ -119,8 +140,12 @@ def orthogonal_specs(
     n_stack = int(params["stacks"]) * tessellate[1]
     lx, ly = n_col * px, n_stack * py
     free_y = py - params["warp_width"] - params["binder_width"]
-    warp_c = 0.25 * free_y + 0.5 * params["warp_width"]
-    binder_c = 0.25 * free_y + params["warp_width"] + 0.5 * free_y + 0.5 * params["binder_width"]
+    if params["binders"] == "inner_dents":  # stacks centred, binders on the pitch lines between them
+        warp_c, binder_c, n_binder = 0.5 * py, py, n_stack - 1
+    else:
+        warp_c = 0.25 * free_y + 0.5 * params["warp_width"]
+        binder_c = 0.25 * free_y + params["warp_width"] + 0.5 * free_y + 0.5 * params["binder_width"]
+        n_binder = n_stack
     step = px / int(params["points_per_spacing"])
     specs: list[dict[str, Any]] = []
 
@@ -146,10 +171,10 @@ def orthogonal_specs(
             path = np.stack([np.full_like(ys, (c + 0.5) * px), ys, np.full_like(ys, z)], axis=1)
             put(f"weft_{c:0{sw}d}_{layer}", "weft", path, params["weft_width"], params["weft_thickness"],
                 params["section"])
-    f = int(params["binder_float"])
-    gaps = [(k * f + f // 2) * px for k in range(-1, n_col // f + 2)]
+    f, p = int(params["binder_float"]), _period(params)
+    gaps = sorted((k * p + f // 2 + j * f) * px for k in range(-1, n_col // p + 2) for j in (0, 1))
     x0, x1 = -0.5 * px, lx + 0.5 * px
-    for d in range(n_stack):
+    for d in range(n_binder):
         z_here = z_top if d % 2 == 0 else z_bot
         transitions = []
         # the height left of the first gap inside [x0, x1]

@@ -76,9 +76,12 @@ def test_paper_preset_is_the_papers_orthogonal_ruc():
     sources = plan_tow_sources(geometry, Path("."), "mm")
     domain = load_domain(geometry, Path("."))
     roles = [s.role for s in sources]
-    assert roles.count("warp") == 4 * 8 and roles.count("weft") == 4 * 9 and roles.count("binder") == 4
+    assert len(sources) == 98
+    assert roles.count("warp") == 4 * 8 and roles.count("weft") == 7 * 9 and roles.count("binder") == 3
     extent = domain.box[1] - domain.box[0]
-    assert extent[0] == pytest.approx(4 * 2.88) and extent[1] == pytest.approx(4 * 2.56)
+    assert extent[0] == pytest.approx(7 * 2.88) and extent[1] == pytest.approx(4 * 2.56)
+    # the warps are about twice as long as the wefts (paper: ~4,000 vs ~2,000 elements per tow)
+    assert 1.8 < extent[0] / extent[1] < 2.2
     assert 3.0 < extent[2] < 3.5
     spec = next(s.spec for s in sources if s.name == "warp_0_0")
     assert 2 * spec["a"] / (2 * spec["b"]) == pytest.approx(12, rel=0.1)
@@ -86,6 +89,18 @@ def test_paper_preset_is_the_papers_orthogonal_ruc():
     tangent = np.diff(binder, axis=0)
     assert np.min(tangent[:, 2] / np.linalg.norm(tangent, axis=1)) < -0.99  # turns vertical through the plate
     assert binder[:, 2].max() - binder[:, 2].min() > 0.8 * extent[2]
+    # binders sit in the dents between stacks, in opposite phase, turning at interior gaps only
+    binders = [np.asarray(s.spec["path"]) for s in sources if s.role == "binder"]
+    assert sorted(round(b[0, 1], 6) for b in binders) == pytest.approx([2.56, 5.12, 7.68])
+    assert binders[0][0, 2] > extent[2] / 2 > binders[1][0, 2]
+    vertical = binder[:-1][np.abs(tangent[:, 2] / np.linalg.norm(tangent, axis=1)) > 0.99][:, 0]
+    assert vertical.min() > 2.88 * 0.5 and vertical.max() < extent[0] - 2.88 * 0.5
+
+
+def test_tessellated_paper_cell_has_binders_in_every_inner_dent():
+    geometry = make_geometry(generator={"kind": "orthogonal_3d", "preset": "paper", "tessellate": [2, 2]})
+    roles = [s.role for s in plan_tow_sources(geometry, Path("."), "mm")]
+    assert roles.count("warp") == 8 * 8 and roles.count("weft") == 14 * 9 and roles.count("binder") == 7
 
 
 def test_a_move_changes_only_that_tows_spec():
