@@ -10,29 +10,36 @@ jumping), then turned counter-clockwise seen from ``+normal``.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.sparse import coo_matrix
-from scipy.sparse.csgraph import connected_components
 
 __all__ = ["Loop", "Slicer", "plane_basis", "polygon_area_centroid", "points_in_polygon"]
 
 
 def plane_basis(normal: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """Two unit vectors ``(e1, e2)`` with ``(e1, e2, normal)`` right-handed and orthonormal."""
-    n = np.asarray(normal, dtype=np.float64)
-    n = n / np.linalg.norm(n)
-    helper = np.eye(3)[int(np.argmin(np.abs(n)))]
-    e1 = np.cross(helper, n)
-    e1 /= np.linalg.norm(e1)
-    return e1, np.cross(n, e1)
+    # scalar arithmetic: this runs for every section, where numpy's per-call overhead dominates
+    x, y, z = (float(c) for c in np.asarray(normal, dtype=np.float64).reshape(3))
+    length = math.sqrt(x * x + y * y + z * z)
+    x, y, z = x / length, y / length, z / length
+    ax, ay, az = abs(x), abs(y), abs(z)
+    if ax <= ay and ax <= az:  # helper = e_x: e1 = e_x x n
+        a, b, c = 0.0, -z, y
+    elif ay <= az:  # helper = e_y
+        a, b, c = z, 0.0, -x
+    else:  # helper = e_z
+        a, b, c = -y, x, 0.0
+    length = math.sqrt(a * a + b * b + c * c)
+    a, b, c = a / length, b / length, c / length
+    return np.array([a, b, c]), np.array([y * c - z * b, z * a - x * c, x * b - y * a])
 
 
 def polygon_area_centroid(uv: np.ndarray) -> tuple[float, np.ndarray]:
     """Signed area (counter-clockwise positive) and area centroid (2,) of a closed 2D polygon (k, 2)."""
     x, y = uv[:, 0], uv[:, 1]
-    xn, yn = np.roll(x, -1), np.roll(y, -1)
+    xn, yn = np.concatenate((x[1:], x[:1])), np.concatenate((y[1:], y[:1]))
     cross = x * yn - xn * y
     area = 0.5 * cross.sum()
     if abs(area) < 1e-300:
@@ -104,6 +111,9 @@ class Slicer:
         keys = np.sort(directed.reshape(-1, 2), axis=1)
         self.edges, inverse = np.unique(keys, axis=0, return_inverse=True)
         self.face_edges = inverse.reshape(-1, 3)  # (m, 3) undirected edge id of each directed edge
+        tri = self.vertices[self.faces]
+        fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        self.face_normals = fn / np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)  # (m, 3) unit
 
     def section(self, origin: np.ndarray, normal: np.ndarray) -> list[Loop]:
         """All closed loops where the plane ``(origin, normal)`` cuts the surface.
@@ -118,15 +128,15 @@ class Slicer:
         """
         origin = np.asarray(origin, dtype=np.float64)
         normal = np.asarray(normal, dtype=np.float64)
-        normal = normal / np.linalg.norm(normal)
+        normal = normal / math.sqrt(float(normal @ normal))
         d = (self.vertices - origin) @ normal
         above = d >= 0.0
-        side = above[self.faces]
-        crossed = np.flatnonzero(side.any(axis=1) & ~side.all(axis=1))
+        a, b, c = above[self.faces[:, 0]], above[self.faces[:, 1]], above[self.faces[:, 2]]
+        crossed = np.flatnonzero((a != b) | (b != c))
         if len(crossed) == 0:
             return []
-        sa = side[crossed]  # (c, 3) side of the first vertex of directed edge k
-        sb = np.roll(sa, -1, axis=1)  # side of its second vertex
+        sa = above[self.faces[crossed]]  # (c, 3) side of the first vertex of directed edge k
+        sb = sa[:, [1, 2, 0]]  # side of its second vertex
         up = ~sa & sb  # below -> above
         down = sa & ~sb  # above -> below
         e_up = self.face_edges[crossed, np.argmax(up, axis=1)]
@@ -144,21 +154,15 @@ class Slicer:
         du, dv = d[ends[:, 0]], d[ends[:, 1]]
         t = du / (du - dv)
         pts = self.vertices[ends[:, 0]] + t[:, None] * (self.vertices[ends[:, 1]] - self.vertices[ends[:, 0]])
-        graph = coo_matrix((np.ones(len(src)), (src, dst)), shape=(k, k))
-        ncomp, label = connected_components(graph, directed=False)
-        bad = (succ < 0) | (indeg != 1)
-        bad_comp = np.zeros(ncomp, dtype=bool)
-        bad_comp[label[bad]] = True
-        good = ~bad_comp[label]
+        label, good = _components(succ, indeg, np.bincount(src, minlength=k))
         order = _cycle_order(succ, label, good)
         e1, e2 = plane_basis(normal)
         loops: list[Loop] = []
         sorted_labels = label[order]
         splits = np.flatnonzero(np.diff(sorted_labels)) + 1
-        tri = self.vertices[self.faces[crossed]]
-        fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-        fn /= np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)
-        seg_len = np.linalg.norm(pts[dst] - pts[src], axis=1)
+        fn = self.face_normals[crossed]
+        seg = pts[dst] - pts[src]
+        seg_len = np.sqrt(np.einsum("ij,ij->i", seg, seg))
         moments = np.einsum("f,fi,fj->fij", seg_len, fn, fn)
         face_label = label[src]
         for chunk in np.split(order, splits):
@@ -176,6 +180,27 @@ class Slicer:
             centroid = origin + cuv[0] * e1 + cuv[1] * e2
             loops.append(Loop(np.ascontiguousarray(p), area, centroid, np.ascontiguousarray(uv), axis, ratio))
         return loops
+
+
+def _components(succ: np.ndarray, indeg: np.ndarray, outdeg: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Weak components of the section graph (each node has at most one successor), by pointer jumping.
+
+    Returns ``label`` (k,) (the smallest node index of a node's cycle, for nodes on a closed loop) and
+    ``good`` (k,) bool: the node's component is one closed cycle (no open end, no node entered or left
+    twice; ``indeg`` / ``outdeg`` count the section segments into / out of each node).
+    In a graph where every node has at most one successor, every node of a weak component reaches the
+    component's sink or cycle, so a component is spoiled exactly when a spoiled node is reachable.
+    """
+    k = len(succ)
+    nodes = np.arange(k, dtype=np.int64)
+    nxt = np.where(succ >= 0, succ, nodes)
+    bad = (succ < 0) | (indeg != 1) | (outdeg != 1)
+    low = nodes.copy()
+    for _ in range(int(np.ceil(np.log2(max(k, 2)))) + 1):
+        bad = bad | bad[nxt]
+        low = np.minimum(low, low[nxt])
+        nxt = nxt[nxt]
+    return low, ~bad
 
 
 def _cycle_order(succ: np.ndarray, label: np.ndarray, good: np.ndarray) -> np.ndarray:
