@@ -27,8 +27,9 @@ def run(args: argparse.Namespace) -> int:
             problems = store.verify(stage, key)
             if problems:
                 bad += 1
-                print(f"BAD {stage}/{key}: {'; '.join(problems)}")
-        print(f"{total} artifacts checked, {bad} bad")
+                store.quarantine(stage, key)  # never read again; the next run recomputes it
+                print(f"BAD {stage}/{key}: {'; '.join(problems)} (moved to quarantine/)")
+        print(f"{total} artifacts checked, {bad} bad" + (": the next run recomputes them" if bad else ""))
         return 1 if bad else 0
     # gc: roots are every ref plus what the last N closed runs touched.
     keep: set[tuple[str, str]] = set()

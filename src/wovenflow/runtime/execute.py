@@ -3,17 +3,29 @@
 Tasks pass keys, not arrays: each task reads its inputs from the store and returns its own key (or a
 failure marker under ``keep_going``). Caching and event recording wrap the stage call; the stage itself
 knows nothing of them.
+
+Task timeout (``options["task_timeout"]``, seconds). A watchdog thread starts with each task; when the
+deadline passes it records the timeout in the store (a failure event and a marker for the node), then
+interrupts the task: ``SIGALRM`` when the task runs on the main thread (``processes`` workers), an
+asynchronous :class:`TaskTimeout` raised in the task's thread otherwise (``distributed`` and ``threads``
+workers). Code stuck inside a C extension (an engine) never sees either; if the task has not stopped
+after a grace period, a *worker* process kills itself (``SIGKILL``) and the scheduler's retry of the
+node finds the marker and fails at once with the same :class:`TaskTimeout`. The client process
+(``sync``/``threads`` schedulers) is never killed.
 """
 
 from __future__ import annotations
 
+import ctypes
 import importlib
+import os
 import signal
+import socket
 import tempfile
 import threading
 import time
 import traceback
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
 
@@ -21,7 +33,7 @@ from wovenflow.data.payload import decode, encode
 from wovenflow.errors import WovenflowError
 from wovenflow.runtime.store import ArtifactStore
 
-__all__ = ["FAILED", "execute_node", "resolve"]
+__all__ = ["FAILED", "TaskTimeout", "WorkerLost", "client_identity", "execute_node", "resolve"]
 
 #: Key of the marker dict a failed or skipped node returns under keep_going.
 FAILED = "__wovenflow_failed__"
@@ -46,23 +58,75 @@ class TaskTimeout(WovenflowError):
     """A task ran longer than ``runtime.task_timeout``."""
 
 
+class WorkerLost(WovenflowError):
+    """A worker process died while running nodes (killed, out of memory, or a crash inside an engine)."""
+
+
+def client_identity() -> str:
+    """``host:pid`` of this process; workers never kill a process with the client's identity."""
+    return f"{socket.gethostname()}:{os.getpid()}"
+
+
+def _grace(seconds: float) -> float:
+    """Time a task gets to stop after its interrupt before a worker process kills itself (s)."""
+    return min(30.0, max(1.0, 0.25 * seconds))
+
+
+class _Watchdog:
+    """Deadline of one task (see the module docstring); ``fired`` tells whether it expired."""
+
+    def __init__(self, seconds: float, message: str, on_expire: Callable[[], None], may_kill: bool) -> None:
+        self.seconds, self.message = float(seconds), message
+        self.on_expire, self.may_kill = on_expire, may_kill
+        self.fired = False
+        self._done = threading.Event()
+        self._lock = threading.Lock()
+        self._thread_id = threading.get_ident()
+        self._main = threading.current_thread() is threading.main_thread() and hasattr(signal, "SIGALRM")
+        self._previous: Any = None
+        self._timer = threading.Thread(target=self._watch, name="wovenflow-watchdog", daemon=True)
+
+    def __enter__(self) -> _Watchdog:
+        if self._main:
+            self._previous = signal.signal(signal.SIGALRM, self._on_alarm)
+        self._timer.start()
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        with self._lock:
+            self._done.set()
+        if self._main:
+            signal.signal(signal.SIGALRM, signal.SIG_DFL if self._previous is None else self._previous)
+
+    def _on_alarm(self, signum: int, frame: Any) -> None:
+        if not self._done.is_set():
+            raise TaskTimeout(self.message)
+
+    def _watch(self) -> None:
+        if self._done.wait(self.seconds):
+            return
+        with self._lock:
+            if self._done.is_set():
+                return
+            self.fired = True
+            try:
+                self.on_expire()
+            finally:
+                if self._main:
+                    signal.pthread_kill(self._thread_id, signal.SIGALRM)
+                else:
+                    ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(self._thread_id), ctypes.py_object(TaskTimeout))
+        if not self._done.wait(_grace(self.seconds)) and self.may_kill:
+            os.kill(os.getpid(), signal.SIGKILL)  # stuck in C: only a disposable worker process gets here
+
+
 @contextmanager
-def _deadline(seconds: float | None, label: str) -> Any:
-    usable = seconds and threading.current_thread() is threading.main_thread() and hasattr(signal, "SIGALRM")
-    if not usable:
-        yield
+def _deadline(seconds: float | None, message: str, on_expire: Callable[[], None], may_kill: bool) -> Iterator[_Watchdog | None]:
+    if not seconds:
+        yield None
         return
-
-    def _raise(signum: int, frame: Any) -> None:
-        raise TaskTimeout(f"node {label} exceeded runtime.task_timeout = {seconds} s")
-
-    previous = signal.signal(signal.SIGALRM, _raise)
-    signal.setitimer(signal.ITIMER_REAL, float(seconds))  # type: ignore[arg-type]
-    try:
-        yield
-    finally:
-        signal.setitimer(signal.ITIMER_REAL, 0)
-        signal.signal(signal.SIGALRM, previous)
+    with _Watchdog(seconds, message, on_expire, may_kill) as dog:
+        yield dog
 
 
 def execute_node(
@@ -75,7 +139,9 @@ def execute_node(
     """Run one node; return its key, or a failure marker dict when ``options["keep_going"]``.
 
     ``upstream`` are the results of the nodes this one depends on within the same run (keys or failure
-    markers); they order the graph, the data itself is read from the store.
+    markers); they order the graph, the data itself is read from the store. ``options`` holds
+    ``keep_going``, ``task_timeout`` (seconds or None) and ``client`` (:func:`client_identity` of the
+    process that must never be killed).
     """
     store = _store(store_root)
     label, stage, key = node["label"], node["stage"], node["key"]
@@ -87,10 +153,21 @@ def execute_node(
     if store.has(stage, key):  # another run committed it meanwhile
         store.record_event(run_id, {**base, "event": "hit", "why": "committed by a concurrent run"})
         return key
+    timeout = options.get("task_timeout")
+    message = f"node {label} exceeded runtime.task_timeout = {timeout} s"
+    timed_out = store.marker(run_id, f"timeout-{key}")
+    if timed_out is not None:  # a retry after this worker killed itself on the deadline
+        return _failed(store, run_id, base, options, TaskTimeout(timed_out), 0.0, recorded=True)
     store.record_event(run_id, {**base, "event": "started"})
     start = time.perf_counter()
+
+    def on_expire() -> None:
+        store.set_marker(run_id, f"timeout-{key}", message)
+        _record_failure(store, run_id, base, TaskTimeout(message), time.perf_counter() - start, "")
+
+    dog: _Watchdog | None = None
     try:
-        with _deadline(options.get("task_timeout"), label):
+        with _deadline(timeout, message, on_expire, options.get("client") != client_identity()) as dog:
             func = resolve(node["func"])  # first: importing the stage registers its container types
             inputs = {
                 name: [decode(*store.read(s, k)) for s, k in entries] for name, entries in node["inputs"].items()
@@ -102,15 +179,33 @@ def execute_node(
             seconds = time.perf_counter() - start
             outcome = store.commit(stage, key, arrays, attrs, {**node["manifest"], "seconds": seconds})
     except Exception as exc:
-        seconds = time.perf_counter() - start
-        message = str(exc) if isinstance(exc, WovenflowError) else f"{type(exc).__name__}: {exc}"
-        store.record_event(
-            run_id,
-            {**base, "event": "failed", "why": message, "seconds": seconds, "error_type": type(exc).__name__,
-             "traceback": traceback.format_exc(limit=20)},
-        )
-        if options.get("keep_going"):
-            return {FAILED: label, "error": message, "error_type": type(exc).__name__}
-        raise
+        if dog is not None and dog.fired:
+            return _failed(store, run_id, base, options, TaskTimeout(message), time.perf_counter() - start, recorded=True)
+        return _failed(store, run_id, base, options, exc, time.perf_counter() - start)
     store.record_event(run_id, {**base, "event": str(outcome), "seconds": seconds})
     return key
+
+
+def _message(exc: BaseException) -> str:
+    return str(exc) if isinstance(exc, WovenflowError) else f"{type(exc).__name__}: {exc}"
+
+
+def _record_failure(store: ArtifactStore, run_id: str, base: Mapping[str, Any], exc: BaseException, seconds: float,
+                    trace: str) -> None:
+    store.record_event(
+        run_id,
+        {**base, "event": "failed", "why": _message(exc), "seconds": seconds, "error_type": type(exc).__name__,
+         "traceback": trace},
+    )
+
+
+def _failed(store: ArtifactStore, run_id: str, base: Mapping[str, Any], options: Mapping[str, Any],
+            exc: Exception, seconds: float, recorded: bool = False) -> Any:
+    """Record a failure (unless already recorded); return the marker under keep_going, else raise."""
+    if not recorded:
+        _record_failure(store, run_id, base, exc, seconds, traceback.format_exc(limit=20))
+    if options.get("keep_going"):
+        return {FAILED: base["node"], "error": _message(exc), "error_type": type(exc).__name__}
+    if exc.__traceback__ is None:
+        raise exc
+    raise exc.with_traceback(exc.__traceback__)

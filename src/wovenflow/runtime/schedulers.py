@@ -8,6 +8,7 @@ worker) is the default and distributed clusters start one thread per worker proc
 from __future__ import annotations
 
 import contextlib
+import os
 from collections.abc import Iterator, Mapping
 from typing import Any
 
@@ -16,7 +17,8 @@ from dask.local import get_sync
 from dask.multiprocessing import get as multiprocessing_get
 from dask.threaded import get as threaded_get
 
-from wovenflow.runtime.execute import execute_node
+from wovenflow.errors import WovenflowError
+from wovenflow.runtime.execute import TaskTimeout, WorkerLost, client_identity, execute_node
 from wovenflow.runtime.graph import Plan
 from wovenflow.runtime.store import ArtifactStore
 
@@ -47,7 +49,19 @@ def open_scheduler(scheduler: str, workers: int) -> Iterator[Any]:
     elif scheduler == "threads":
         yield lambda graph, keys: threaded_get(graph, keys, num_workers=workers)
     elif scheduler == "processes":
-        yield lambda graph, keys: multiprocessing_get(graph, keys, num_workers=workers)
+        # one pool for the whole run (every wave), not one per dask call: workers import the stages once
+        from concurrent.futures import ProcessPoolExecutor
+        from functools import partial
+
+        from dask.multiprocessing import get_context, initialize_worker_process
+
+        os.environ.setdefault("PYTHONHASHSEED", "6640")  # what dask sets for its own pools
+        pool = ProcessPoolExecutor(workers, mp_context=get_context(),
+                                   initializer=partial(initialize_worker_process, user_initializer=None))
+        try:
+            yield lambda graph, keys: multiprocessing_get(graph, keys, num_workers=workers, pool=pool)
+        finally:
+            pool.shutdown(wait=True, cancel_futures=True)
     elif scheduler == "distributed" or scheduler.startswith("tcp://"):
         from distributed import Client, LocalCluster
 
@@ -72,9 +86,29 @@ def open_scheduler(scheduler: str, workers: int) -> Iterator[Any]:
 
 def run_plan(plan: Plan, store: ArtifactStore, run_id: str, get: Any, options: Mapping[str, Any]) -> dict[str, Any]:
     """Execute the uncached nodes of ``plan``; return ``{key: result}`` (a key, or a failure marker)."""
-    graph = build_graph(plan, store, run_id, options)
+    graph = build_graph(plan, store, run_id, {"client": client_identity(), **options})
     if not graph:
         return {}
     keys = list(graph)
-    results = get(graph, keys)
+    try:
+        results = get(graph, keys)
+    except WovenflowError:
+        raise
+    except Exception as exc:  # a worker process died: BrokenProcessPool, KilledWorker ...
+        raise _lost(store, run_id, exc) from exc
     return dict(zip(keys, results, strict=True))
+
+
+def _lost(store: ArtifactStore, run_id: str, exc: Exception) -> WovenflowError:
+    """A clear error for a run whose worker died: a recorded timeout, or the nodes that were running."""
+    events = store.run_events(run_id)
+    for event in events:
+        if event.get("event") == "failed" and event.get("error_type") == "TaskTimeout":
+            return TaskTimeout(str(event.get("why")))
+    finished = {e.get("key") for e in events if e.get("event") not in ("started", "planned")}
+    running = sorted({str(e.get("node")) for e in events if e.get("event") == "started" and e.get("key") not in finished})
+    where = f" while running {', '.join(running)}" if running else ""
+    return WorkerLost(
+        f"a worker process died{where} ({type(exc).__name__}: {exc}); every node committed so far is kept, "
+        "rerun to resume"
+    )

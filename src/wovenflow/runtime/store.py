@@ -180,7 +180,9 @@ class ArtifactStore:
             raise
         except Exception as exc:
             self.quarantine(stage, key)
-            raise StoreError(f"artifact {stage}/{key[:12]} is unreadable ({exc}); moved to quarantine") from exc
+            raise StoreError(
+                f"artifact {stage}/{key[:12]} is unreadable ({exc}); moved to quarantine, rerun recomputes it"
+            ) from exc
         if verify:
             problems = self._check(manifest, arrays, attrs)
             if problems:
@@ -250,6 +252,8 @@ class ArtifactStore:
                 self._write_group(staging, arrays, attrs, full)
                 target = self.entry_path(stage, key)
                 os.makedirs(os.path.dirname(target), exist_ok=True)
+                if os.path.lexists(target) and not self.has(stage, key):
+                    self.quarantine(stage, key)  # a damaged entry (its group file deleted): move it aside
                 try:
                     os.rename(staging, target)
                 except OSError:
@@ -328,15 +332,35 @@ class ArtifactStore:
         """Write one event of a live run as its own small file (safe from any process)."""
         name = f"{_now().replace(':', '')}-{uuid.uuid4().hex[:8]}.json"
         payload = json.dumps({"time": _now(), **event}, sort_keys=True).encode()
-        path = self._join("runs", f"{run_id}.events", name)
-        if self._local:
-            os.makedirs(os.path.dirname(path), exist_ok=True)
-            staging = path + ".part"
-            with open(staging, "wb") as handle:
-                handle.write(payload)
-            os.rename(staging, path)
-        else:
-            self._fs.pipe_file(path, payload)
+        self._write_small(self._join("runs", f"{run_id}.events", name), payload)
+
+    def _write_small(self, path: str, payload: bytes) -> None:
+        try:
+            if self._local:
+                os.makedirs(os.path.dirname(path), exist_ok=True)
+                staging = path + f".{uuid.uuid4().hex[:8]}.part"
+                try:
+                    with open(staging, "wb") as handle:
+                        handle.write(payload)
+                    os.rename(staging, path)
+                finally:
+                    with contextlib.suppress(OSError):
+                        os.remove(staging)
+            else:
+                self._fs.pipe_file(path, payload)
+        except OSError as exc:
+            raise StoreError(f"cannot write {path} in the store {self.root}: {exc}") from exc
+
+    def set_marker(self, run_id: str, name: str, text: str) -> None:
+        """Leave a small note for the other tasks of a live run (e.g. ``timeout-<key>``); removed by ``close_run``."""
+        self._write_small(self._join("runs", f"{run_id}.events", f"{name}.flag"), text.encode())
+
+    def marker(self, run_id: str, name: str) -> str | None:
+        """The text of a marker set by :meth:`set_marker`, or None."""
+        try:
+            return bytes(self._fs.cat_file(self._join("runs", f"{run_id}.events", f"{name}.flag"))).decode()
+        except (FileNotFoundError, OSError):
+            return None
 
     def run_events(self, run_id: str) -> list[dict[str, Any]]:
         """Events recorded so far for a live run, in time order."""

@@ -1,15 +1,23 @@
 """A tiny real stage for testing the runtime without meshing: points scaled and summed.
 
 ``run_points(inputs, params, context)`` makes ``params["n"]`` points scaled by ``params["scale"]``
-(optionally sleeping ``params["sleep"]`` seconds, or failing when ``params["fail"]``) plus the sum of
-its upstream point sets, returned as a :class:`~wovenflow.data.NeighbourGraph`-free container.
+plus the sum of its upstream point sets, returned as a :class:`PointSet`. Optional params, for testing
+the runtime under faults:
+
+- ``sleep``: seconds of interruptible Python-level work (short sleeps in a loop);
+- ``block``: seconds of one uninterruptible call (a single ``time.sleep``, like an engine in C code);
+- ``fail``: raise :class:`~wovenflow.errors.GeometryError`;
+- ``pid_dir`` (or the environment variable ``WOVENFLOW_TOY_PID_DIR``, which keeps keys unchanged): write
+  ``<pid_dir>/<label>.<pid>.pid`` at start (tests find and kill the worker).
 """
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -37,8 +45,16 @@ class PointSet:
 
 def run_points(inputs: Mapping[str, list[Any]], params: Mapping[str, Any], context: Mapping[str, Any]) -> PointSet:
     """Deterministic toy computation with optional delay and failure."""
+    pid_dir = params.get("pid_dir") or os.environ.get("WOVENFLOW_TOY_PID_DIR")
+    if pid_dir:
+        path = Path(str(pid_dir)) / f"{context.get('label', 'node')}.{os.getpid()}.pid"
+        path.write_text(str(os.getpid()), encoding="utf-8")
     if params.get("sleep"):
-        time.sleep(float(params["sleep"]))
+        end = time.perf_counter() + float(params["sleep"])
+        while time.perf_counter() < end:
+            time.sleep(0.005)
+    if params.get("block"):
+        time.sleep(float(params["block"]))
     if params.get("fail"):
         raise GeometryError("asked to fail", tow=context.get("tow"))
     n = int(params["n"])
