@@ -31,7 +31,7 @@ from wovenflow.runtime.progress import ProgressPoller
 from wovenflow.runtime.schedulers import open_scheduler, run_plan
 from wovenflow.runtime.store import DEFAULT_STORE, ArtifactStore
 
-__all__ = ["DEFAULT_STORE", "RunFailed", "plan", "run", "sweep"]
+__all__ = ["DEFAULT_STORE", "RunFailed", "plan", "report", "run", "sweep", "write_report"]
 
 
 ProgressCallback = Callable[[dict[str, dict[str, int]]], None]
@@ -265,6 +265,7 @@ def run(
                     status = "partial"
                 elif "export" in state.located:
                     outputs = _write_outputs(store_obj, state.located["export"], out_dir)
+                    outputs += write_report(store_obj, state.located, _record(state, time.perf_counter() - start, outputs, out_dir, status), out_dir)
     except RunFailed as exc:
         status = "failed"
         record = _finish(state, start, outputs, out_dir, status)
@@ -354,3 +355,105 @@ def sweep(
         record["variant"] = dict(zip(keys, combo, strict=True))
         records.append(record)
     return records
+
+
+# ---------------------------------------------------------------------------------------------- report
+def write_report(
+    store: ArtifactStore, located: Mapping[str, Sequence[str]], record: Mapping[str, Any], out_dir: str | os.PathLike[str]
+) -> list[str]:
+    """Write ``report.json``, ``report.html`` and the pictures of a finished run into ``out_dir``.
+
+    Reads the stored artifacts ``located`` names (label -> ``(stage, key, ...)``): the assembled model,
+    each tow's input surface, final mesh and touch classes, the matrix, one tow's profiles; nothing is
+    recomputed. The export node's ``export.report`` / ``export.pictures`` switches are honoured. Returns
+    the paths written.
+    """
+    from wovenflow.report import ReportInputs, pick_tows, report_files, tow_skin
+
+    where = {label: (str(v[0]), str(v[1])) for label, v in located.items()}
+    switches: dict[str, Any] = {"report": True, "pictures": True}
+    if "export" in where:
+        switches.update(store.manifest(*where["export"])["params"].get("export") or {})
+    if not switches["report"] or "assembly" not in where:
+        return []
+
+    def load(label: str) -> Any:
+        return decode(*store.read(*where[label]))
+
+    model = load("assembly")
+    names = model.tow_names
+    touches = {n: load(f"touch[{n}]") for n in names if f"touch[{n}]" in where}
+    touch_reports = {n: dict(t.report) for n, t in touches.items()}
+    profile_name, touch_name = pick_tows(names, model.tow_roles, touch_reports)
+    surface_reports, volumes, moved, mesh_reports, skins, kept = {}, {}, {}, {}, {}, {}
+    for name in names:
+        if f"tow_surface[{name}]" in where:
+            surface = load(f"tow_surface[{name}]")
+            surface_reports[name], volumes[name] = dict(surface.report), surface.volume
+        if f"surface_depenetrate[{name}]" in where:
+            moved[name] = dict(load(f"surface_depenetrate[{name}]").report)
+        mesh = load(f"mesh_depenetrate[{name}]")
+        mesh_reports[name], skins[name] = dict(mesh.report), tow_skin(mesh)
+        if name in (profile_name, touch_name):
+            kept[name] = mesh
+    units = ""
+    if names and f"tow_surface[{names[0]}]" in where:
+        units = str(store.manifest(*where[f"tow_surface[{names[0]}]"])["params"].get("units", ""))
+    inputs = ReportInputs(
+        model=model, surface_reports=surface_reports, surface_volumes=volumes, moved_surface_reports=moved,
+        mesh_reports=mesh_reports, touch_reports=touch_reports,
+        matrix_report=dict(load("matrix").report) if "matrix" in where else {},
+        profile_tow=(load(f"tow_profiles[{profile_name}]"), kept[profile_name]) if f"tow_profiles[{profile_name}]" in where else None,
+        touch_tow=(kept[touch_name], touches[touch_name]) if touch_name in touches else None,
+        failures=list(record.get("failures") or []), units=units,
+    )
+    source = {"store": store.root, "run_id": record.get("run_id", ""), "artifacts": {k: list(v) for k, v in sorted(where.items())}}
+    _report, files = report_files(inputs, record, skins, pictures=bool(switches["pictures"]), source=source)
+    folder = Path(out_dir)
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name, data in files.items():
+        path = folder / name
+        staging = path.with_name(path.name + f".{uuid.uuid4().hex[:6]}.part")
+        staging.write_bytes(data)
+        os.replace(staging, path)
+        written.append(str(path))
+    return written
+
+
+def report(out_dir: str | os.PathLike[str], *, store: str | os.PathLike[str] | None = None) -> dict[str, Any]:
+    """Regenerate the report of a finished run in ``out_dir`` from the store (nothing is recomputed).
+
+    ``out_dir/run.json`` names the store and the workflow; the artifacts are the ones the previous report
+    recorded (``report.json`` ``source.artifacts``), else the workflow's gc root ``refs/<workflow>.json``.
+    Returns the report dict.
+
+    Raises
+    ------
+    InputError
+        ``run.json`` is missing (the folder holds no finished run).
+    StoreError
+        An artifact is no longer in the store (``cache gc`` removed it): rerun the workflow.
+
+    """
+    folder = Path(out_dir)
+    run_path = folder / "run.json"
+    if not run_path.is_file():
+        raise InputError("not found; `wovenflow run` writes it next to the model files", file=str(run_path))
+    record = json.loads(run_path.read_text(encoding="utf-8"))
+    store_obj = ArtifactStore(store or record["store"])
+    located: dict[str, tuple[str, str]] = {}
+    previous_report = folder / "report.json"
+    if previous_report.is_file():
+        try:
+            artifacts = json.loads(previous_report.read_text(encoding="utf-8"))["source"]["artifacts"]
+            located = {label: (v[0], v[1]) for label, v in artifacts.items()}
+        except (ValueError, KeyError, TypeError):
+            located = {}
+    if not located:
+        located = _previous(store_obj, record["workflow"])
+    if "assembly" not in located:
+        raise InputError(f"the store {store_obj.root} holds no assembled model for workflow {record['workflow']!r}; rerun it", file=str(run_path))
+    write_report(store_obj, located, record, folder)
+    result: dict[str, Any] = json.loads(previous_report.read_text(encoding="utf-8"))
+    return result

@@ -11,6 +11,7 @@ from typing import Any
 
 from wovenflow import __version__
 from wovenflow.cli.display import LiveProgress, print_table, stderr
+from wovenflow.cli.report import print_report_of_run
 from wovenflow.errors import InputError
 
 STAGE_COLUMNS = ("stage", "computed", "cached", "failed", "skipped", "seconds")
@@ -43,6 +44,8 @@ def cmd_run(args: argparse.Namespace) -> int:
             overrides=args.overrides, keep_going=args.keep_going, progress=live.update,
         )
     _print_record(record, args.json, args.quiet)
+    if not args.quiet:
+        print_report_of_run(record)
     return 0 if record["status"] == "ok" else 1
 
 
@@ -148,6 +151,13 @@ def cmd_cache(args: argparse.Namespace) -> int:
     from wovenflow.cli import cache
 
     return cache.run(args)
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """``wovenflow report OUT_DIR``: regenerate the report of a run from the store."""
+    from wovenflow.cli.report import report_command
+
+    return report_command(args)
 
 
 def cmd_verify(args: argparse.Namespace) -> int:

@@ -69,6 +69,11 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--keep-runs", type=int, default=5, help="gc: also keep what the last N runs used")
     p.add_argument("--dry-run", action="store_true", help="gc: only say what would be deleted")
 
+    p = sub.add_parser("report", help="regenerate report.json, report.html and the pictures of a run from the store")
+    p.add_argument("out_dir", help="the run's output folder (holds run.json)")
+    p.add_argument("--store", help="store folder or URL (default: the one run.json names)")
+    p.add_argument("--json", action="store_true", help="print the report as JSON on stdout")
+
     p = sub.add_parser("verify", help="solve model_ccx.inp with CalculiX and report the effective modulus")
     p.add_argument("out_dir")
     p.add_argument("--json", action="store_true")

@@ -1,0 +1,55 @@
+"""The report summary on the terminal (after ``wovenflow run`` and for ``wovenflow report``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+from wovenflow.cli.display import print_table, stderr
+
+__all__ = ["print_report", "print_report_of_run", "report_command"]
+
+
+def print_report(report: Mapping[str, Any], folder: str = "") -> None:
+    """The paper-style table, the fiber volume fraction and the warnings (stderr)."""
+    print_table(report["table"], ("item", "type", "count"), title=f"model {report['workflow']}")
+    vf = report["volume_fractions"]
+    stderr.print(
+        f"fiber volume fraction [bold]{100 * vf['fiber']:.2f} %[/bold] "
+        f"(tows {100 * vf['tow']:.2f} % of the volume x {vf['tow_fiber_volume_fraction']:.3g} fiber in the tows)"
+    )
+    warnings = report["warnings"]
+    if warnings:
+        stderr.print(f"[yellow]{len(warnings)} warning(s)[/yellow]:")
+        for w in warnings[:20]:
+            where = f" [{w['tow']}]" if w.get("tow") else ""
+            stderr.print(f"  [yellow]{w['kind']}[/yellow]{where}: {w['message']}", markup=True, highlight=False)
+        if len(warnings) > 20:
+            stderr.print(f"  ... and {len(warnings) - 20} more in report.json")
+    else:
+        stderr.print("no warnings")
+    if folder:
+        stderr.print(f"report: {Path(folder) / 'report.html'}")
+
+
+def print_report_of_run(record: Mapping[str, Any]) -> None:
+    """Print the summary of the report a run wrote, if it wrote one."""
+    for path in record.get("outputs", []):
+        if Path(path).name == "report.json" and Path(path).is_file():
+            print_report(json.loads(Path(path).read_text(encoding="utf-8")), str(Path(path).parent))
+            return
+
+
+def report_command(args: argparse.Namespace) -> int:
+    """``wovenflow report OUT_DIR``: regenerate report.json / report.html / the pictures from the store."""
+    from wovenflow import api
+
+    report = api.report(args.out_dir, store=args.store)
+    if args.json:
+        print(json.dumps(report, sort_keys=True))
+    elif not args.quiet:
+        print_report(report, args.out_dir)
+    return 0

@@ -1,0 +1,175 @@
+"""``build_report(inputs, record)``: the JSON-able run report (schema ``data_schemas/report.schema.json``).
+
+Counts, volumes and quality come from the assembled model (what the decks hold); what each stage did
+(de-penetration moves, touch areas, mesh quality records) from the stage reports; timings and cache hits
+from the run record. Lengths in the workflow's unit, volumes in unit^3, areas in unit^2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from wovenflow.data.elements import tet_volumes
+from wovenflow.data.model import AssembledModel
+from wovenflow.data.payload import jsonable
+from wovenflow.export.measures import hex_quality, hex_volumes, tet_mean_ratio, wedge_volumes
+from wovenflow.report.inputs import ReportInputs
+from wovenflow.report.summary import paper_table, report_warnings
+
+__all__ = ["LOW_HEX_JACOBIAN", "LOW_TET_RATIO", "REPORT_VERSION", "VOLUME_CHANGE_LIMIT", "build_report", "element_quality"]
+
+REPORT_VERSION = 1
+#: Hexahedra whose minimum corner scaled Jacobian is below this are counted as low quality.
+LOW_HEX_JACOBIAN = 0.2
+#: Matrix tetrahedra whose mean-ratio quality is below this are counted as low quality.
+LOW_TET_RATIO = 0.1
+#: Relative tow volume change (input surface -> final mesh) above which the report warns.
+VOLUME_CHANGE_LIMIT = 0.02
+
+ELEMENT_TYPES = ("C3D10", "C3D8R", "C3D6", "COH3D8", "COH3D6")
+
+
+def element_quality(model: AssembledModel) -> dict[str, np.ndarray]:
+    """Per-element quality: ``hex`` (h,) minimum corner scaled Jacobian, ``tet`` (t,) mean ratio in [0, 1]."""
+    return {"hex": hex_quality(model.nodes, model.hexahedra), "tet": tet_mean_ratio(model.nodes, model.tets)}
+
+
+def _stats(values: np.ndarray, low: float) -> dict[str, Any]:
+    if not len(values):
+        return {"min": None, "mean": None, "below_threshold": 0, "threshold": low}
+    return {"min": float(values.min()), "mean": float(values.mean()), "below_threshold": int((values < low).sum()), "threshold": low}
+
+
+def _moves(report: Mapping[str, Any]) -> dict[str, Any]:
+    d = dict(report.get("depenetration") or {})
+    keys = ("nodes_moved", "max_displacement", "mean_displacement", "iterations", "converged", "clamped_nodes", "volume_change_percent")
+    return {k: jsonable(d[k]) for k in keys if k in d}
+
+
+def _tows(inputs: ReportInputs, quality: dict[str, np.ndarray]) -> list[dict[str, Any]]:
+    model = inputs.model
+    n = len(model.tow_names)
+    hex_count = np.bincount(model.hex_tow, minlength=n)
+    wedge_count = np.bincount(model.wedge_tow, minlength=n)
+    coh8 = np.bincount(model.coh8_tow, minlength=n)
+    coh6 = np.bincount(model.coh6_tow, minlength=n)
+    vol_out = np.bincount(model.hex_tow, weights=hex_volumes(model.nodes, model.hexahedra), minlength=n)
+    vol_out = vol_out + np.bincount(model.wedge_tow, weights=wedge_volumes(model.nodes, model.wedges), minlength=n)
+    rows = []
+    for t, (name, role) in enumerate(zip(model.tow_names, model.tow_roles, strict=True)):
+        mesh_report = dict(inputs.mesh_reports.get(name, {}))
+        mq = dict(mesh_report.get("quality") or {})
+        v_in = inputs.surface_volumes.get(name)
+        v_out = float(vol_out[t])
+        touch = dict(inputs.touch_reports.get(name, {}).get("touch") or {})
+        partners = {p: {"area": float(v.get("area", 0.0)), "faces": int(v.get("faces", 0))} for p, v in dict(touch.get("partners") or {}).items()}
+        rows.append({
+            "name": name,
+            "role": role,
+            "elements": {"C3D8R": int(hex_count[t]), "C3D6": int(wedge_count[t]), "COH3D8": int(coh8[t]), "COH3D6": int(coh6[t])},
+            "volume_in": None if v_in is None else float(v_in),
+            "volume_mesh": None if "volume" not in mq else float(mq["volume"]),
+            "volume_out": v_out,
+            "volume_change": None if not v_in else (v_out - float(v_in)) / float(v_in),
+            "surface_moves": _moves(inputs.moved_surface_reports.get(name, {})),
+            "mesh_moves": _moves(mesh_report),
+            "touch": {
+                "partners": partners,
+                "touch_area": float(sum(p["area"] for p in partners.values())),
+                "matrix_area": None if "matrix_area" not in touch else float(touch["matrix_area"]),
+                "skin_area": None if "skin_area" not in touch else float(touch["skin_area"]),
+            },
+            "quality": {
+                "scaled_jacobian": _stats(quality["hex"][model.hex_tow == t], LOW_HEX_JACOBIAN),
+                **{k: jsonable(mq[k]) for k in ("aspect_ratio_max", "scaled_jacobian_mean", "skin_distance_max",
+                                                "axis1_tangent_angle_max_deg", "not_compdam_compatible") if k in mq},
+            },
+            "warnings": [str(w) for w in (mesh_report.get("depenetration") or {}).get("warnings", [])],
+        })
+    return rows
+
+
+def _matrix(inputs: ReportInputs, quality: dict[str, np.ndarray]) -> dict[str, Any]:
+    model, rep = inputs.model, dict(inputs.matrix_report)
+    keys = ("radius_ratio_min", "radius_ratio_mean", "min_dihedral_deg", "max_dihedral_deg", "domain_volume", "engine", "route")
+    return {
+        "tets": len(model.tets),
+        "volume": float(tet_volumes(model.nodes, model.tets).sum()) if len(model.tets) else 0.0,
+        "mean_ratio": _stats(quality["tet"], LOW_TET_RATIO),
+        **{k: jsonable(rep[k]) for k in keys if k in rep},
+    }
+
+
+def _classes(partner: np.ndarray, owner: np.ndarray, roles: tuple[str, ...]) -> dict[str, Any]:
+    by_roles: dict[str, int] = {}
+    for t, p in zip(owner.tolist(), partner.tolist(), strict=True):
+        label = f"{roles[t]}/" + ("matrix" if p < 0 else roles[p])
+        by_roles[label] = by_roles.get(label, 0) + 1
+    return {"tow_matrix": int((partner < 0).sum()), "tow_tow": int((partner >= 0).sum()), "by_roles": dict(sorted(by_roles.items()))}
+
+
+def _assembly(model: AssembledModel) -> dict[str, Any]:
+    roles = model.tow_roles
+    return {
+        "cohesive": {
+            "COH3D8": _classes(model.coh8_partner, model.coh8_tow, roles),
+            "COH3D6": _classes(model.coh6_partner, model.coh6_tow, roles),
+        },
+        "ties": _classes(model.tie_partner, model.tie_tow, roles),
+        "ccx_ties": _classes(model.ccx_tie_partner, model.ccx_tie_tow, roles),
+        "warnings": [str(w) for w in model.report.get("warnings", [])],
+    }
+
+
+def _totals(model: AssembledModel) -> dict[str, Any]:
+    by_type = {"C3D10": len(model.tets), "C3D8R": len(model.hexahedra), "C3D6": len(model.wedges),
+               "COH3D8": len(model.coh8), "COH3D6": len(model.coh6)}
+    return {"nodes": len(model.nodes), "elements": model.element_count, "elements_by_type": by_type,
+            "dof": 3 * len(model.nodes), "ties": len(model.tie_tow)}
+
+
+def _run(record: Mapping[str, Any]) -> dict[str, Any]:
+    stages = {k: {c: jsonable(v.get(c, 0)) for c in ("computed", "cached", "failed", "skipped", "seconds")}
+              for k, v in dict(record.get("stages") or {}).items()}
+    return {
+        "run_id": str(record.get("run_id", "")),
+        "workflow": str(record.get("workflow", "")),
+        "status": str(record.get("status", "")),
+        "scheduler": str(record.get("scheduler", "")),
+        "wall_seconds": float(record.get("wall_seconds", 0.0)),
+        "stages": stages,
+        "computed": int(sum(s["computed"] for s in stages.values())),
+        "cache_hits": int(sum(s["cached"] for s in stages.values())),
+    }
+
+
+def build_report(inputs: ReportInputs, record: Mapping[str, Any]) -> dict[str, Any]:
+    """The run report as a JSON-able dict (see the module docstring and the report schema)."""
+    model = inputs.model
+    quality = element_quality(model)
+    tows = _tows(inputs, quality)
+    matrix = _matrix(inputs, quality)
+    tow_volume = float(sum(t["volume_out"] for t in tows))
+    total = tow_volume + matrix["volume"]
+    vt = tow_volume / total if total > 0 else 0.0
+    fiber_in_tows = float(model.settings.get("materials", {}).get("tow_fiber_volume_fraction", 0.8))
+    report: dict[str, Any] = {
+        "version": REPORT_VERSION,
+        "workflow": str(record.get("workflow", "")),
+        "units": inputs.units,
+        "tows": tows,
+        "matrix": matrix,
+        "assembly": _assembly(model),
+        "totals": _totals(model),
+        "volume_fractions": {
+            "tow_volume": tow_volume, "matrix_volume": matrix["volume"], "tow": vt,
+            "tow_fiber_volume_fraction": fiber_in_tows, "fiber": vt * fiber_in_tows,
+        },
+        "run": _run(record),
+    }
+    report["table"] = paper_table(report)
+    report["warnings"] = report_warnings(report, inputs.failures, VOLUME_CHANGE_LIMIT)
+    return report

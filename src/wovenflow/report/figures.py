@@ -1,0 +1,226 @@
+"""The report pictures as PNG bytes (headless Agg; see :mod:`wovenflow.report.render`).
+
+``tows.png`` tow skins coloured by role; ``profiles.png`` one tow's profiles with their seeds (by seeding
+quadrant) and material axes (seed paper, figures 6-7); ``touch.png`` a binder's (or the most-touching
+tow's) skin coloured by touch partner, seen from above and below (figure 10); ``matrix_cut.png`` the
+matrix mesh cut open along one tow (figure 8); ``quality.png`` histograms of element quality.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+from matplotlib.patches import Patch
+
+from wovenflow.data.contact import TowTouch
+from wovenflow.data.elements import TET4_FACES
+from wovenflow.data.model import AssembledModel
+from wovenflow.data.profiles import TowProfiles
+from wovenflow.data.towmesh import TowMesh
+from wovenflow.report.render import Camera, draw_faces, new_figure, png_bytes, quads_of, triangles_to_quads
+
+__all__ = ["ROLE_COLORS", "cut_plane", "matrix_cut_picture", "profiles_picture", "quality_picture", "tow_skin", "tows_picture", "touch_picture"]
+
+#: Colour of each tow role.
+ROLE_COLORS = {"warp": (0.12, 0.47, 0.71), "weft": (1.0, 0.5, 0.05), "binder": (0.17, 0.63, 0.17), "tow": (0.5, 0.5, 0.5)}
+_QUADRANT_COLORS = ((0.84, 0.15, 0.16), (0.17, 0.63, 0.17), (0.12, 0.47, 0.71), (0.58, 0.4, 0.74))
+_AXIS_COLORS = ((0.84, 0.15, 0.16), (0.17, 0.63, 0.17), (0.12, 0.47, 0.71))
+_PARTNER_COLORS = ((0.84, 0.15, 0.16), (0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.58, 0.4, 0.74), (0.55, 0.34, 0.29),
+                   (0.89, 0.47, 0.76), (0.74, 0.74, 0.13), (0.09, 0.75, 0.81), (0.17, 0.63, 0.17))
+#: Matrix tetrahedra drawn at most in the cut view; a slab next to the cut plane is kept beyond that.
+MAX_CUT_TETS = 250_000
+
+
+def tow_skin(mesh: TowMesh) -> tuple[np.ndarray, np.ndarray]:
+    """Compact skin of a tow mesh: ``(points (k, 3), faces (m, 4))`` outward, triangles padded."""
+    quads, tris = mesh.skin_polygons()
+    faces = quads_of(quads, tris)
+    used, inverse = np.unique(faces, return_inverse=True)
+    return mesh.nodes[used], inverse.reshape(faces.shape).astype(np.int64)
+
+
+def tows_picture(skins: Mapping[str, tuple[np.ndarray, np.ndarray]], roles: Mapping[str, str], title: str = "") -> bytes:
+    """Every tow's skin, coloured by role."""
+    points, faces, colors, offset = [], [], [], 0
+    for name, (p, f) in skins.items():
+        points.append(p)
+        faces.append(f + offset)
+        colors.append(np.tile(ROLE_COLORS.get(roles.get(name, "tow"), ROLE_COLORS["tow"]), (len(f), 1)))
+        offset += len(p)
+    fig = new_figure(7.0, 5.0)
+    ax = fig.add_axes((0.0, 0.0, 1.0, 0.92))
+    if points:
+        draw_faces(ax, np.concatenate(points), np.concatenate(faces), np.concatenate(colors), Camera())
+    present = sorted(set(roles.values()))
+    ax.legend(handles=[Patch(color=ROLE_COLORS.get(r, ROLE_COLORS["tow"]), label=f"{r} ({sum(v == r for v in roles.values())})") for r in present],
+              loc="upper left", frameon=False, fontsize=8)
+    fig.suptitle(title or f"tows by role ({len(skins)} tows)", fontsize=10)
+    return png_bytes(fig)
+
+
+def _quadrants(seed_count: int) -> np.ndarray:
+    return (np.arange(seed_count) * 4) // max(seed_count, 1)
+
+
+def profiles_picture(profiles: TowProfiles, mesh: TowMesh) -> bytes:
+    """One tow's profiles, seeds and material axes: along the tow (left) and the middle profile (right)."""
+    camera = Camera(azim=-60.0, elev=35.0)
+    fig = new_figure(10.0, 5.0)
+    ax = fig.add_axes((0.0, 0.14, 0.58, 0.76))
+    loops = [profiles.loop(i) for i in range(len(profiles.centroids))]
+    size = max((float(np.ptp(lp, axis=0).max()) for lp in loops if len(lp)), default=1.0)
+    for lp in loops:
+        q = camera.project(np.vstack([lp, lp[:1]]))
+        ax.plot(q[:, 0], q[:, 1], color=(0.45, 0.45, 0.45), linewidth=0.6)
+    c = camera.project(profiles.centroids)
+    ax.plot(c[:, 0], c[:, 1], color="black", linewidth=1.0, label="centerline")
+    seeds = mesh.profile_seeds
+    quadrant = _quadrants(seeds.shape[1])
+    for k in range(4):
+        s = camera.project(seeds[:, quadrant == k].reshape(-1, 3))
+        ax.scatter(s[:, 0], s[:, 1], s=3, color=_QUADRANT_COLORS[k], label=f"seeds, quadrant {k + 1}", zorder=3)
+    step = max(1, len(mesh.profile_centroids) // 8)
+    length = 0.25 * size
+    for i in range(0, len(mesh.profile_centroids), step):
+        origin = camera.project(mesh.profile_centroids[i][None])[0]
+        for a in range(3):
+            tip = camera.project((mesh.profile_centroids[i] + length * mesh.profile_axes[i, a])[None])[0]
+            ax.annotate("", xy=(tip[0], tip[1]), xytext=(origin[0], origin[1]),
+                        arrowprops={"arrowstyle": "-|>", "color": _AXIS_COLORS[a], "linewidth": 1.0}, zorder=4)
+    ax.set_aspect("equal")
+    ax.set_axis_off()
+    handles, _ = ax.get_legend_handles_labels()
+    handles += [Patch(color=_AXIS_COLORS[a], label=f"material axis {a + 1}") for a in range(3)]
+    fig.legend(handles=handles, loc="lower left", ncol=4, frameon=False, fontsize=7)
+    # the middle profile in its own frame (axes 2, 3)
+    i = len(profiles.centroids) // 2
+    j = int(np.argmin(np.linalg.norm(mesh.profile_centroids - profiles.centroids[i], axis=1)))
+    origin, frame = profiles.centroids[i], profiles.axes[i]
+    lp = np.vstack([loops[i], loops[i][:1]]) - origin
+    bx = fig.add_axes((0.63, 0.2, 0.35, 0.66))
+    bx.plot(lp @ frame[1], lp @ frame[2], color=(0.3, 0.3, 0.3), linewidth=1.0)
+    local = (seeds[j] - origin) @ frame[1:].T
+    bx.scatter(local[:, 0], local[:, 1], s=14, c=[_QUADRANT_COLORS[k] for k in quadrant], zorder=3)
+    for k in range(4):
+        first = int(np.flatnonzero(quadrant == k)[0]) if np.any(quadrant == k) else None
+        if first is not None:
+            bx.annotate(str(first), local[first], fontsize=7, xytext=(3, 3), textcoords="offset points")
+    arrow = 0.25 * size
+    for a, (dx, dy) in ((1, (arrow, 0.0)), (2, (0.0, arrow))):
+        bx.annotate("", xy=(dx, dy), xytext=(0, 0), arrowprops={"arrowstyle": "-|>", "color": _AXIS_COLORS[a]})
+    bx.plot([0.0, 0.0], [-0.1 * arrow, 1.15 * arrow], alpha=0.0)  # keep the axis-3 arrow inside the limits
+    bx.set_aspect("equal", adjustable="datalim")
+    bx.set_xlabel("axis 2", fontsize=8)
+    bx.set_ylabel("axis 3", fontsize=8)
+    bx.tick_params(labelsize=7)
+    bx.set_title(f"profile {i} of {len(profiles.centroids)}: {seeds.shape[1]} seeds", fontsize=9)
+    fig.suptitle(f"tow {profiles.name} ({profiles.role}): profiles, seeds and material axes", fontsize=10)
+    return png_bytes(fig)
+
+
+def touch_picture(mesh: TowMesh, touch: TowTouch, areas: Mapping[str, float] | None = None) -> bytes:
+    """One tow's skin coloured by what each face touches (a partner tow or the matrix), above and below."""
+    quads, tris = mesh.skin_polygons()
+    quad_rows, tri_rows = mesh.skin_face_rows()
+    faces = quads_of(quads, tris)
+    cls = touch.skin_partner[np.concatenate([quad_rows, tri_rows])]
+    palette = np.array([(0.82, 0.82, 0.82)] + [_PARTNER_COLORS[k % len(_PARTNER_COLORS)] for k in range(len(touch.partners))])
+    colors = palette[cls + 1]
+    fig = new_figure(10.0, 4.4)
+    for slot, (elev, label) in enumerate(((55.0, "from above"), (-55.0, "from below"))):
+        ax = fig.add_axes((0.5 * slot, 0.0, 0.5, 0.82))
+        draw_faces(ax, mesh.nodes, faces, colors, Camera(azim=-60.0, elev=elev))
+        ax.set_title(label, fontsize=9)
+    areas = dict(areas or {})
+    handles = [Patch(color=palette[0], label="matrix")]
+    handles += [Patch(color=palette[k + 1], label=f"{p}" + (f" ({areas[p]:.3g})" if p in areas else "")) for k, p in enumerate(touch.partners)]
+    fig.legend(handles=handles, loc="lower center", ncol=min(5, len(handles)), frameon=False, fontsize=7)
+    fig.suptitle(f"touch surfaces of {mesh.name} ({mesh.role}): {len(touch.partners)} partners", fontsize=10)
+    return png_bytes(fig)
+
+
+def _boundary_faces(tets: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Corner triangles that bound a set of tets (faces used once), outward from the set.
+
+    Returns ``(triangles (k, 3), row (k,))`` with ``row = 4 * tet + local face``.
+    """
+    tri = tets[:, TET4_FACES].reshape(-1, 3)
+    key = np.sort(tri, axis=1)
+    if key.size and key.max() < 2**21:
+        code = (key[:, 0] << 42) | (key[:, 1] << 21) | key[:, 2]
+        _, inverse, counts = np.unique(code, return_inverse=True, return_counts=True)
+    else:
+        _, inverse, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
+    once = np.flatnonzero(counts[inverse.ravel()] == 1)
+    return tri[once], once
+
+
+def cut_plane(model: AssembledModel, tow: int = 0) -> tuple[int, float]:
+    """``(axis, position)`` of a cut through the middle of tow ``tow``, normal to its in-plane cross direction.
+
+    The axis is x or y, whichever is most perpendicular to the tow's mean fiber direction, so the cut
+    runs along the tow and opens its cavity lengthwise; without tows, the middle of y.
+    """
+    sel = model.hex_tow == tow
+    if not len(model.tow_names) or not sel.any():
+        return 1, float(0.5 * (model.nodes[:, 1].min() + model.nodes[:, 1].max())) if len(model.nodes) else 0.0
+    direction = np.abs(model.orientations[: len(model.hexahedra)][sel, 0, :]).mean(axis=0)
+    axis = int(np.argmin(direction[:2]))
+    return axis, float(model.nodes[model.hexahedra[sel]].mean(axis=(0, 1))[axis])
+
+
+def matrix_cut_picture(model: AssembledModel, tow: int = 0) -> bytes:
+    """The matrix mesh with the tets on the camera's side of a cut through tow ``tow`` removed (cavities open)."""
+    corners = model.tets[:, :4]
+    fig = new_figure(7.0, 5.0)
+    ax = fig.add_axes((0.0, 0.0, 1.0, 0.92))
+    axis, at = cut_plane(model, tow)
+    camera = Camera(azim=-60.0, elev=25.0)
+    if len(corners):
+        centroid = model.nodes[corners].mean(axis=1)[:, axis]
+        side = 1.0 if camera.basis[2][axis] < 0 else -1.0  # keep the half away from the viewer
+        keep = side * (centroid - at) > 0
+        if keep.sum() > MAX_CUT_TETS:
+            distance = side * (centroid - at)
+            limit = float(np.partition(distance[keep], MAX_CUT_TETS - 1)[MAX_CUT_TETS - 1])
+            keep &= distance <= limit
+        kept = np.flatnonzero(keep)
+        faces, rows = _boundary_faces(corners[kept])
+        colors = np.tile((0.90, 0.85, 0.74), (len(faces), 1))
+        cavity = np.zeros(4 * len(model.tets), dtype=bool)  # matrix faces tied to a tow: the cavity walls
+        for _tow, partner, _slaves, elements, local in model.ties():
+            if partner < 0:
+                inside = elements < len(model.tets)
+                cavity[4 * elements[inside] + local[inside]] = True
+        colors[cavity[4 * kept[rows // 4] + rows % 4]] = (0.55, 0.70, 0.88)
+        draw_faces(ax, model.nodes, triangles_to_quads(faces), colors, camera)
+    name = model.tow_names[tow] if len(model.tow_names) > tow else "-"
+    ax.legend(handles=[Patch(color=(0.90, 0.85, 0.74), label="matrix"), Patch(color=(0.55, 0.70, 0.88), label="tow cavity walls")],
+              loc="upper left", frameon=False, fontsize=8)
+    fig.suptitle(f"matrix cut open at {'xyz'[axis]} = {at:.4g} through {name} ({len(model.tets)} C3D10)", fontsize=10)
+    return png_bytes(fig)
+
+
+def quality_picture(hex_quality: np.ndarray, hex_roles: np.ndarray, tet_quality: np.ndarray, hex_low: float, tet_low: float) -> bytes:
+    """Histograms: minimum scaled Jacobian of the tow hexahedra (stacked by role), mean ratio of the tets."""
+    fig = new_figure(10.0, 3.8)
+    for slot, (values, low, label) in enumerate(((hex_quality, hex_low, "tow C3D8R: min scaled Jacobian"),
+                                                 (tet_quality, tet_low, "matrix C3D10: mean ratio"))):
+        ax = fig.add_axes((0.08 + 0.5 * slot, 0.15, 0.39, 0.72))
+        start = min(0.0, float(values.min())) if len(values) else 0.0
+        bins = np.linspace(start, 1.0, 41)
+        if slot == 0 and len(values):
+            roles = sorted(set(hex_roles.tolist()))
+            ax.hist([values[hex_roles == r] for r in roles], bins=bins, stacked=True, label=roles,
+                    color=[ROLE_COLORS.get(r, ROLE_COLORS["tow"]) for r in roles])
+            ax.legend(fontsize=7, frameon=False)
+        elif len(values):
+            ax.hist(values, bins=bins, color=(0.6, 0.55, 0.45))
+        ax.axvline(low, color=(0.8, 0.1, 0.1), linestyle="--", linewidth=1.0)
+        ax.set_yscale("log")
+        ax.set_ylim(bottom=0.5)
+        ax.set_title(f"{label} ({len(values)}; {int((values < low).sum())} < {low})", fontsize=9)
+        ax.tick_params(labelsize=7)
+        ax.set_ylabel("elements", fontsize=8)
+    return png_bytes(fig)

@@ -1,0 +1,94 @@
+"""``report_files(inputs, record)``: ``report.json``, ``report.html`` and the pictures, as bytes.
+
+A picture that cannot be drawn does not lose the report: its error becomes a ``picture`` warning.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from wovenflow.report.build import LOW_HEX_JACOBIAN, LOW_TET_RATIO, build_report, element_quality
+from wovenflow.report.figures import matrix_cut_picture, profiles_picture, quality_picture, touch_picture, tows_picture
+from wovenflow.report.html import report_html
+from wovenflow.report.inputs import ReportInputs
+
+__all__ = ["PICTURES", "report_files"]
+
+#: Picture file names, in display order.
+PICTURES = ("tows.png", "profiles.png", "touch.png", "matrix_cut.png", "quality.png")
+
+
+def _pictures(inputs: ReportInputs, skins: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> tuple[dict[str, bytes], list[dict[str, Any]], dict[str, float]]:
+    model = inputs.model
+    quality = element_quality(model)
+    hex_roles = np.array(model.tow_roles, dtype=object)[model.hex_tow] if len(model.hex_tow) else np.zeros(0, dtype=object)
+    cut_tow = model.tow_names.index(inputs.profile_tow[0].name) if inputs.profile_tow and inputs.profile_tow[0].name in model.tow_names else 0
+    makers: dict[str, Any] = {
+        "tows.png": lambda: tows_picture(skins, dict(zip(model.tow_names, model.tow_roles, strict=True))),
+        "profiles.png": (lambda: profiles_picture(*inputs.profile_tow)) if inputs.profile_tow else None,
+        "touch.png": (lambda: touch_picture(*inputs.touch_tow, areas={
+            p: float(v.get("area", 0.0))
+            for p, v in dict(inputs.touch_reports.get(inputs.touch_tow[0].name, {}).get("touch", {}).get("partners", {})).items()
+        })) if inputs.touch_tow else None,
+        "matrix_cut.png": lambda: matrix_cut_picture(model, cut_tow),
+        "quality.png": lambda: quality_picture(quality["hex"], hex_roles, quality["tet"], LOW_HEX_JACOBIAN, LOW_TET_RATIO),
+    }
+    pictures: dict[str, bytes] = {}
+    problems: list[dict[str, Any]] = []
+    seconds: dict[str, float] = {}
+    for name in PICTURES:
+        maker = makers[name]
+        if maker is None:
+            continue
+        start = time.perf_counter()
+        try:
+            pictures[name] = maker()
+        except Exception as exc:  # a picture must never cost the report
+            problems.append({"kind": "picture", "tow": None, "message": f"{name} could not be drawn: {type(exc).__name__}: {exc}"})
+        seconds[name] = round(time.perf_counter() - start, 3)
+    return pictures, problems, seconds
+
+
+def report_files(
+    inputs: ReportInputs,
+    record: Mapping[str, Any],
+    skins: Mapping[str, tuple[np.ndarray, np.ndarray]] | None = None,
+    *,
+    pictures: bool = True,
+    source: Mapping[str, Any] | None = None,
+) -> tuple[dict[str, Any], dict[str, bytes]]:
+    """Build the report and its files.
+
+    Parameters
+    ----------
+    inputs : the stored artifacts the report reads.
+    record : the run record (``stages``, ``run_id`` ...).
+    skins : tow name -> (points, faces) from :func:`~wovenflow.report.figures.tow_skin`, for ``tows.png``.
+    pictures : draw the PNGs (else only JSON and HTML).
+    source : where the artifacts live (``store``, ``artifacts``), stored in the report for ``wovenflow report``.
+
+    Returns
+    -------
+    (report dict, {file name: bytes})
+
+    """
+    start = time.perf_counter()
+    report = build_report(inputs, record)
+    files: dict[str, bytes] = {}
+    drawn: dict[str, bytes] = {}
+    seconds: dict[str, float] = {}
+    if pictures:
+        drawn, problems, seconds = _pictures(inputs, skins or {})
+        report["warnings"] += problems
+        files.update(drawn)
+    report["pictures"] = {"files": list(drawn), "seconds": seconds}
+    report["source"] = dict(source or {})
+    report["seconds"] = round(time.perf_counter() - start, 3)
+    files["report.html"] = report_html(report, drawn).encode("utf-8")
+    files["report.json"] = (json.dumps(report, indent=2, sort_keys=True, allow_nan=False) + "\n").encode("utf-8")
+    return report, files
