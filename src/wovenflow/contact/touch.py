@@ -80,7 +80,10 @@ def detect_touch(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mapping[s
             continue
         distance[local], _, _ = point_mesh_distances(points, triangles, mesh.nodes[local])
         near = np.zeros(len(mesh.nodes), dtype=bool)
-        near[local] = (distance[local] <= dc) | (winding_numbers(points, triangles, mesh.nodes[local]) > 0.5)
+        near[local] = distance[local] <= dc
+        far = local[~near[local]]  # only these need the inside test (nodes inside the neighbour are near)
+        if len(far):
+            near[far] = winding_numbers(points, triangles, mesh.nodes[far]) > 0.5
         face_near = np.where(valid, near[np.where(valid, faces, 0)], False).sum(axis=1)
         touching = face_near >= 3
         if not touching.any():

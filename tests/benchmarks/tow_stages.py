@@ -1,0 +1,159 @@
+"""The per-tow stages alone (no matrix, assembly or export), on a pool of worker processes.
+
+Used by ``run_benchmarks.py`` for the scaling curve (1, 4, 16 tessellated unit cells) and the parallel
+efficiency of the tow stages on 2 processes, and on its own to time or profile them::
+
+    python tests/benchmarks/tow_stages.py WORKFLOW [--set key=value ...] [--workers 2] [--profile out.txt]
+
+It calls the same stage adapters as the pipeline (``wovenflow.pipeline_tasks.run_<stage>``) with the same
+inputs and config slices (``wovenflow.pipeline``), scheduled by their dependencies (a tow's contact
+nodes start as soon as its neighbours' inputs exist, as with dask), without the store: what it measures
+is the stage code plus pickling the artifacts between processes. Prints one JSON object (last line):
+per-stage task seconds (sum, mean, max), wall time, tow and element counts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import cProfile
+import dataclasses
+import io
+import json
+import pstats
+import sys
+import time
+from collections import defaultdict
+from collections.abc import Callable, Iterable
+from concurrent.futures import FIRST_COMPLETED, Executor, Future, ProcessPoolExecutor, wait
+from pathlib import Path
+from typing import Any
+
+PER_TOW = ("tow_surface", "surface_depenetrate", "tow_profiles", "tow_mesh", "mesh_depenetrate", "touch")
+
+_PROFILER: cProfile.Profile | None = None
+
+
+def _task(stage: str, inputs: dict[str, list[Any]], params: dict[str, Any], context: dict[str, Any]) -> tuple[Any, float]:
+    from wovenflow import pipeline_tasks
+
+    fn = getattr(pipeline_tasks, f"run_{stage}")
+    start = time.perf_counter()
+    if _PROFILER is not None:
+        _PROFILER.enable()
+    try:
+        result = fn(inputs, params, context)
+    finally:
+        if _PROFILER is not None:
+            _PROFILER.disable()
+    return result, time.perf_counter() - start
+
+
+class _Inline(Executor):
+    """Run tasks in this process (``workers=0``): for profiling."""
+
+    def submit(self, fn: Callable[..., Any], /, *args: Any, **kwargs: Any) -> Future[Any]:
+        future: Future[Any] = Future()
+        future.set_result(fn(*args, **kwargs))
+        return future
+
+
+def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers: int = 2,
+                   tows: Iterable[str] | None = None) -> dict[str, Any]:
+    """Run the per-tow stages of ``workflow``; return timings and counts (see the module docstring).
+
+    ``tows`` restricts the contact stages to those tows (their neighbours are still meshed).
+    """
+    from wovenflow.config.loading import load_workflow_file
+    from wovenflow.pipeline import geometry_requests, model_requests, tow_sources
+    from wovenflow.pipeline_tasks import run_domain, run_neighbours
+
+    wall0 = time.perf_counter()
+    wf, base_dir, _ = load_workflow_file(workflow, list(overrides))
+    sources = tow_sources(wf, base_dir)
+    phase1 = geometry_requests(wf, base_dir, sources)
+    by_label = {r.label: r for r in phase1}
+    seconds: dict[str, list[float]] = defaultdict(list)
+    results: dict[str, Any] = {}
+    scratch = {"scratch_dir": str(Path.cwd())}
+    domain_req = by_label["domain"]
+    results["domain"], dt = _task("domain", {}, dict(domain_req.params), {**scratch, "files": domain_req.files})
+    pool: Executor = ProcessPoolExecutor(workers) if workers > 0 else _Inline()
+    with pool:
+        def run_wave(requests: list[Any], ready: Callable[[Any], bool]) -> None:
+            pending = list(requests)
+            running: dict[Future[Any], Any] = {}
+            while pending or running:
+                still = []
+                for r in pending:
+                    if ready(r):
+                        inputs = {name: [results[label] for label in labels] for name, labels in r.inputs.items()}
+                        context = {**scratch, "files": dict(r.files), "label": r.label, "tow": r.tow}
+                        running[pool.submit(_task, r.stage.name, inputs, dict(r.params), context)] = r
+                    else:
+                        still.append(r)
+                pending = still
+                if not running:
+                    if pending:
+                        raise RuntimeError(f"unschedulable: {[r.label for r in pending][:5]}")
+                    break
+                done, _ = wait(list(running), return_when=FIRST_COMPLETED)
+                for future in done:
+                    r = running.pop(future)
+                    results[r.label], dt = future.result()
+                    seconds[r.stage.name].append(dt)
+
+        def inputs_ready(r: Any) -> bool:
+            return all(label in results for labels in r.inputs.values() for label in labels)
+
+        run_wave([r for r in phase1 if r.stage.name == "tow_surface"], inputs_ready)
+        neighbours = run_neighbours({"tows": [results[f"tow_surface[{s.name}]"] for s in sources]},
+                                    by_label["neighbours"].params, scratch)
+        wanted = set(tows) if tows is not None else None
+        requests = [r for r in model_requests(wf, neighbours) if r.tow is not None]
+        if wanted is not None:
+            keep = set(wanted)
+            for name in wanted:
+                keep |= set(neighbours.neighbours_of(name))
+            requests = [r for r in requests if r.tow in keep and (
+                r.stage.name not in ("mesh_depenetrate", "touch") or r.tow in wanted)]
+            # touch of a wanted tow reads the undepenetrated meshes of the neighbours not wanted
+            def swap(label: str) -> str:
+                return label if label.split("[")[1][:-1] in wanted else label.replace("mesh_depenetrate", "tow_mesh")
+
+            requests = [dataclasses.replace(r, inputs={**r.inputs, "neighbours": tuple(map(swap, r.inputs["neighbours"]))})
+                        if r.stage.name == "touch" else r for r in requests]
+        run_wave(requests, inputs_ready)
+    wall = time.perf_counter() - wall0
+    meshes = [v for k, v in results.items() if k.startswith("mesh_depenetrate[")]
+    hexes = sum(int(len(m.hexahedra)) + int(len(m.wedges)) for m in meshes)
+    stages = {s: {"tasks": len(v), "seconds": round(sum(v), 3), "mean": round(sum(v) / len(v), 4),
+                  "max": round(max(v), 3)} for s, v in seconds.items() if v}
+    return {"workflow": str(workflow), "overrides": list(overrides), "workers": workers, "tows": len(sources),
+            "elements": hexes, "wall_seconds": round(wall, 3), "stages": stages}
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("workflow")
+    parser.add_argument("--set", action="append", default=[], dest="overrides", metavar="KEY=VALUE")
+    parser.add_argument("--workers", type=int, default=2, help="worker processes (0: in this process)")
+    parser.add_argument("--tows", nargs="*", help="only these tows' contact stages")
+    parser.add_argument("--profile", help="profile the stages in this process (implies --workers 0); write the table here")
+    args = parser.parse_args(argv)
+    global _PROFILER
+    if args.profile:
+        _PROFILER = cProfile.Profile()
+        args.workers = 0
+    record = run_tow_stages(args.workflow, args.overrides, args.workers, args.tows)
+    if _PROFILER is not None:
+        text = io.StringIO()
+        stats = pstats.Stats(_PROFILER, stream=text)
+        stats.sort_stats("cumulative").print_stats(40)
+        stats.sort_stats("tottime").print_stats(30)
+        Path(args.profile).write_text(text.getvalue(), encoding="utf-8")
+    print(json.dumps(record, sort_keys=True))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
