@@ -146,10 +146,13 @@ def _run(record: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
-def build_report(inputs: ReportInputs, record: Mapping[str, Any]) -> dict[str, Any]:
-    """The run report as a JSON-able dict (see the module docstring and the report schema)."""
+def build_report(inputs: ReportInputs, record: Mapping[str, Any], quality: Mapping[str, np.ndarray] | None = None) -> dict[str, Any]:
+    """The run report as a JSON-able dict (see the module docstring and the report schema).
+
+    ``quality`` is :func:`element_quality` of the model when the caller has it already.
+    """
     model = inputs.model
-    quality = element_quality(model)
+    quality = dict(quality) if quality is not None else element_quality(model)
     tows = _tows(inputs, quality)
     matrix = _matrix(inputs, quality)
     tow_volume = float(sum(t["volume_out"] for t in tows))

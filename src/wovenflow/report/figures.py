@@ -211,7 +211,7 @@ def quality_picture(hex_quality: np.ndarray, hex_roles: np.ndarray, tet_quality:
         start = min(0.0, float(values.min())) if len(values) else 0.0
         bins = np.linspace(start, 1.0, 41)
         if slot == 0 and len(values):
-            roles = sorted(set(hex_roles.tolist()))
+            roles = [str(r) for r in np.unique(hex_roles)]
             ax.hist([values[hex_roles == r] for r in roles], bins=bins, stacked=True, label=roles,
                     color=[ROLE_COLORS.get(r, ROLE_COLORS["tow"]) for r in roles])
             ax.legend(fontsize=7, frameon=False)

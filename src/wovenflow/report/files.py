@@ -23,10 +23,11 @@ __all__ = ["PICTURES", "report_files"]
 PICTURES = ("tows.png", "profiles.png", "touch.png", "matrix_cut.png", "quality.png")
 
 
-def _pictures(inputs: ReportInputs, skins: Mapping[str, tuple[np.ndarray, np.ndarray]]) -> tuple[dict[str, bytes], list[dict[str, Any]], dict[str, float]]:
+def _pictures(
+    inputs: ReportInputs, skins: Mapping[str, tuple[np.ndarray, np.ndarray]], quality: Mapping[str, np.ndarray]
+) -> tuple[dict[str, bytes], list[dict[str, Any]], dict[str, float]]:
     model = inputs.model
-    quality = element_quality(model)
-    hex_roles = np.array(model.tow_roles, dtype=object)[model.hex_tow] if len(model.hex_tow) else np.zeros(0, dtype=object)
+    hex_roles = np.asarray(model.tow_roles, dtype=str)[model.hex_tow] if len(model.hex_tow) else np.zeros(0, dtype=str)
     cut_tow = model.tow_names.index(inputs.profile_tow[0].name) if inputs.profile_tow and inputs.profile_tow[0].name in model.tow_names else 0
     makers: dict[str, Any] = {
         "tows.png": lambda: tows_picture(skins, dict(zip(model.tow_names, model.tow_roles, strict=True))),
@@ -78,12 +79,13 @@ def report_files(
 
     """
     start = time.perf_counter()
-    report = build_report(inputs, record)
+    quality = element_quality(inputs.model)
+    report = build_report(inputs, record, quality)
     files: dict[str, bytes] = {}
     drawn: dict[str, bytes] = {}
     seconds: dict[str, float] = {}
     if pictures:
-        drawn, problems, seconds = _pictures(inputs, skins or {})
+        drawn, problems, seconds = _pictures(inputs, skins or {}, quality)
         report["warnings"] += problems
         files.update(drawn)
     report["pictures"] = {"files": list(drawn), "seconds": seconds}
