@@ -28,6 +28,7 @@ Usage::
 from __future__ import annotations
 
 import argparse
+import contextlib
 import json
 import os
 import platform
@@ -70,10 +71,8 @@ class _TreeMemory:
             total = 0
             try:
                 for proc in [root, *root.children(recursive=True)]:
-                    try:
+                    with contextlib.suppress(psutil.Error):
                         total += proc.memory_info().rss
-                    except psutil.Error:
-                        pass
             except psutil.Error:
                 break
             self.peak = max(self.peak, total / 2**20)
@@ -174,7 +173,7 @@ def _first(workflow: Path, role: str) -> str:
 
 
 def _tessellate(cells: int) -> str:
-    side = int(round(cells ** 0.5))
+    side = round(cells ** 0.5)
     if side * side != cells:
         raise SystemExit(f"--cells takes square numbers (1, 4, 16, ...), got {cells}")
     return f"geometry.generator.tessellate=[{side}, {side}]"

@@ -9,7 +9,7 @@ It calls the same stage adapters as the pipeline (``wovenflow.pipeline_tasks.run
 inputs and config slices (``wovenflow.pipeline``), scheduled by their dependencies (a tow's contact
 nodes start as soon as its neighbours' inputs exist, as with dask), without the store: what it measures
 is the stage code plus pickling the artifacts between processes. Prints one JSON object (last line):
-per-stage task seconds (sum, mean, max), wall time, tow and element counts.
+per-stage task seconds (sum, mean, max; wall and CPU of the task), wall time, tow and element counts.
 """
 
 from __future__ import annotations
@@ -33,11 +33,13 @@ PER_TOW = ("tow_surface", "surface_depenetrate", "tow_profiles", "tow_mesh", "me
 _PROFILER: cProfile.Profile | None = None
 
 
-def _task(stage: str, inputs: dict[str, list[Any]], params: dict[str, Any], context: dict[str, Any]) -> tuple[Any, float]:
+def _task(
+    stage: str, inputs: dict[str, list[Any]], params: dict[str, Any], context: dict[str, Any]
+) -> tuple[Any, float, float]:
     from wovenflow import pipeline_tasks
 
     fn = getattr(pipeline_tasks, f"run_{stage}")
-    start = time.perf_counter()
+    start, cpu = time.perf_counter(), time.process_time()
     if _PROFILER is not None:
         _PROFILER.enable()
     try:
@@ -45,7 +47,7 @@ def _task(stage: str, inputs: dict[str, list[Any]], params: dict[str, Any], cont
     finally:
         if _PROFILER is not None:
             _PROFILER.disable()
-    return result, time.perf_counter() - start
+    return result, time.perf_counter() - start, time.process_time() - cpu
 
 
 class _Inline(Executor):
@@ -65,7 +67,7 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
     """
     from wovenflow.config.loading import load_workflow_file
     from wovenflow.pipeline import geometry_requests, model_requests, tow_sources
-    from wovenflow.pipeline_tasks import run_domain, run_neighbours
+    from wovenflow.pipeline_tasks import run_neighbours
 
     wall0 = time.perf_counter()
     wf, base_dir, _ = load_workflow_file(workflow, list(overrides))
@@ -73,10 +75,11 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
     phase1 = geometry_requests(wf, base_dir, sources)
     by_label = {r.label: r for r in phase1}
     seconds: dict[str, list[float]] = defaultdict(list)
+    cpu_seconds: dict[str, float] = defaultdict(float)
     results: dict[str, Any] = {}
     scratch = {"scratch_dir": str(Path.cwd())}
     domain_req = by_label["domain"]
-    results["domain"], dt = _task("domain", {}, dict(domain_req.params), {**scratch, "files": domain_req.files})
+    results["domain"], _, _ = _task("domain", {}, dict(domain_req.params), {**scratch, "files": domain_req.files})
     pool: Executor = ProcessPoolExecutor(workers) if workers > 0 else _Inline()
     with pool:
         def run_wave(requests: list[Any], ready: Callable[[Any], bool]) -> None:
@@ -99,8 +102,9 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
                 done, _ = wait(list(running), return_when=FIRST_COMPLETED)
                 for future in done:
                     r = running.pop(future)
-                    results[r.label], dt = future.result()
+                    results[r.label], dt, cpu = future.result()
                     seconds[r.stage.name].append(dt)
+                    cpu_seconds[r.stage.name] += cpu
 
         def inputs_ready(r: Any) -> bool:
             return all(label in results for labels in r.inputs.values() for label in labels)
@@ -125,9 +129,9 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
         run_wave(requests, inputs_ready)
     wall = time.perf_counter() - wall0
     meshes = [v for k, v in results.items() if k.startswith("mesh_depenetrate[")]
-    hexes = sum(int(len(m.hexahedra)) + int(len(m.wedges)) for m in meshes)
+    hexes = sum(len(m.hexahedra) + len(m.wedges) for m in meshes)
     stages = {s: {"tasks": len(v), "seconds": round(sum(v), 3), "mean": round(sum(v) / len(v), 4),
-                  "max": round(max(v), 3)} for s, v in seconds.items() if v}
+                  "max": round(max(v), 3), "cpu_seconds": round(cpu_seconds[s], 3)} for s, v in seconds.items() if v}
     return {"workflow": str(workflow), "overrides": list(overrides), "workers": workers, "tows": len(sources),
             "elements": hexes, "wall_seconds": round(wall, 3), "stages": stages}
 

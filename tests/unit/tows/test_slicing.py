@@ -100,3 +100,29 @@ def test_section_is_vectorised_enough():
     per_call = (time.perf_counter() - start) / 5
     assert len(loops) == 1
     assert per_call < 0.02
+
+
+def test_an_open_chain_does_not_spoil_a_closed_loop_cut_by_the_same_plane():
+    closed = trimesh.creation.box()
+    holed = trimesh.creation.box()
+    holed.apply_translation([3.0, 0.0, 0.0])
+    keep = holed.face_normals[:, 0] < 0.5  # the +x side removed: its section is an open chain
+    vertices = np.vstack([closed.vertices, holed.vertices])
+    faces = np.vstack([closed.faces, holed.faces[keep] + len(closed.vertices)])
+    loops = Slicer(vertices, faces).section(np.zeros(3), np.array([0, 0, 1.0]))
+    assert len(loops) == 1
+    assert loops[0].area == pytest.approx(1.0)
+    assert np.allclose(loops[0].centroid, [0.0, 0.0, 0.0])
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_plane_basis_is_right_handed_and_orthonormal(seed):
+    from wovenflow.tows.slicing import plane_basis
+
+    rng = np.random.default_rng(seed)
+    normals = [rng.normal(size=3), np.array([0.0, 0.0, -2.0]), np.array([1e-9, 1.0, 0.0]), np.array([1.0, 1.0, 1.0])]
+    for n in normals:
+        e1, e2 = plane_basis(n)
+        frame = np.stack([e1, e2, n / np.linalg.norm(n)])
+        assert np.allclose(frame @ frame.T, np.eye(3), atol=1e-12)
+        assert np.linalg.det(frame) == pytest.approx(1.0)
