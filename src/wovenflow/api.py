@@ -7,7 +7,6 @@ object ``wovenflow run --json`` prints, schema ``data_schemas/run.schema.json``)
 
 from __future__ import annotations
 
-import contextlib
 import datetime as _dt
 import json
 import os
@@ -25,11 +24,12 @@ from wovenflow.errors import InputError, WovenflowError
 from wovenflow.graphspec import NodeRequest
 from wovenflow.pipeline import STAGE_ORDER, geometry_requests, model_requests, tow_sources
 from wovenflow.runtime.execute import FAILED
-from wovenflow.runtime.graph import Plan, plan_nodes
+from wovenflow.runtime.graph import Located, Plan, PlannedNode, plan_nodes
 from wovenflow.runtime.keys import canonical_json, digest_bytes
-from wovenflow.runtime.progress import ProgressPoller
+from wovenflow.runtime.progress import ProgressPoller, snapshot
 from wovenflow.runtime.schedulers import open_scheduler, run_plan
 from wovenflow.runtime.store import DEFAULT_STORE, ArtifactStore
+from wovenflow.runtime.waves import WaveRun, drop_blocked, run_waves
 
 __all__ = ["DEFAULT_STORE", "RunFailed", "plan", "report", "run", "sweep", "write_report"]
 
@@ -78,12 +78,12 @@ def _now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
-def _estimate_guard(workflow: Workflow, store: ArtifactStore, plan1: Plan) -> None:
+def _estimate_guard(workflow: Workflow, store: ArtifactStore, nodes: Sequence[PlannedNode]) -> None:
     """Refuse absurd sizes before the tow stages start (estimate from the tow bounding boxes)."""
     import numpy as np
 
     total = 0.0
-    for node in plan1.nodes:
+    for node in nodes:
         if node.stage != "tow_surface" or not store.has(node.stage, node.key):
             continue
         arrays, _attrs = store.read(node.stage, node.key)
@@ -109,28 +109,64 @@ class _Run:
         self.progress = progress
         self.run_id = _dt.datetime.now(_dt.UTC).strftime("%Y%m%dT%H%M%S") + "-" + uuid.uuid4().hex[:8]
         self.previous = _previous(store, loaded.workflow.name)
-        self.located: dict[str, tuple[str, str]] = {}
+        self.located: dict[str, Located] = {}
         self.plans: list[Plan] = []
         self.results: dict[str, Any] = {}
         self.client_events: list[dict[str, Any]] = []
         workflow = loaded.workflow
         self.options = {"keep_going": keep_going, "task_timeout": workflow.runtime.task_timeout}
 
-    def plan(self, requests: Sequence[NodeRequest]) -> Plan:
-        plan = plan_nodes(requests, self.store, known=self.located, previous=self.previous)
+    def _events_for(self, plan: Plan) -> None:
         for node in plan.nodes:
-            self.located[node.label] = (node.stage, node.key)
             self.client_events.append({
                 "run_id": self.run_id, "node": node.label, "stage": node.stage, "key": node.key, "tow": node.tow,
                 "event": "hit" if node.cached else "planned", "why": node.why, "seconds": 0.0, "time": _now(),
             })
-        self.plans.append(plan)
-        return plan
 
-    def execute(self, plan: Plan, get: Any) -> None:
-        poller = ProgressPoller(self.store, self.run_id, plan, self.progress) if self.progress else contextlib.nullcontext()
-        with poller:
-            self.results.update(run_plan(plan, self.store, self.run_id, get, self.options))
+    def run(self, requests: Sequence[NodeRequest], get: Any) -> WaveRun:
+        """Run ``requests`` in waves (keys from upstream contents); blocked nodes are logged as skipped."""
+        finished: dict[str, dict[str, int]] = {}  # per-stage counts of the waves already run
+
+        def merged(plan: Plan) -> Callable[[dict[str, dict[str, int]]], None]:
+            def show(snap: dict[str, dict[str, int]]) -> None:
+                table = {stage: dict(row) for stage, row in finished.items()}
+                for stage, row in snap.items():
+                    slot = table.setdefault(stage, dict.fromkeys(row, 0))
+                    for name, value in row.items():
+                        slot[name] = slot.get(name, 0) + value
+                for request in plan.waiting:  # still to key: counted in the totals
+                    slot = table.setdefault(request.stage.name, {"total": 0, "cached": 0, "done": 0, "running": 0, "failed": 0})
+                    slot["total"] += 1
+                assert self.progress is not None
+                self.progress(table)
+
+            return show
+
+        def execute(plan: Plan) -> dict[str, Any]:
+            if self.progress is None:
+                return run_plan(plan, self.store, self.run_id, get, self.options)
+            with ProgressPoller(self.store, self.run_id, plan, merged(plan)):
+                results = run_plan(plan, self.store, self.run_id, get, self.options)
+            final = snapshot(plan, self.store.run_events(self.run_id))
+            for stage, row in final.items():
+                slot = finished.setdefault(stage, dict.fromkeys(row, 0))
+                for name, value in row.items():
+                    slot[name] = slot.get(name, 0) + value
+            return results
+
+        waves = run_waves(
+            requests, self.store, self.run_id, get, self.options,
+            known=self.located, previous=self.previous, on_plan=self._events_for, execute=execute,
+        )
+        self.located.update(waves.located)
+        self.plans.extend(waves.plans)
+        self.results.update(waves.results)
+        for request, blocker in waves.blocked:
+            self.client_events.append({
+                "run_id": self.run_id, "node": request.label, "stage": request.stage.name, "key": "", "tow": request.tow,
+                "event": "skipped", "why": f"upstream {blocker} failed", "seconds": 0.0, "time": _now(),
+            })
+        return waves
 
     def failed_labels(self) -> set[str]:
         failed = set()
@@ -243,28 +279,26 @@ def run(
     try:
         sources = tow_sources(wf, loaded.base_dir)
         with open_scheduler(sched, n_workers) as get:
-            plan1 = state.plan(geometry_requests(wf, loaded.base_dir, sources))
-            state.execute(plan1, get)
+            phase1 = state.run(geometry_requests(wf, loaded.base_dir, sources), get)
             if phases >= 2:
                 failed = state.failed_labels()
-                good = [s for s in sources if f"tow_surface[{s.name}]" not in failed]
-                if "domain" in failed or not good:
+                good = [s for s in sources if f"tow_surface[{s.name}]" in state.located]
+                if "domain" not in state.located or not good:
                     raise RunFailed("geometry failed for every tow or for the domain; nothing to mesh", {})
-                if failed:
+                if "neighbours" not in state.located:  # some tows failed: the graph of the others
                     subset = [r for r in geometry_requests(wf, loaded.base_dir, good) if r.label == "neighbours"]
-                    state.execute(state.plan(subset), get)
-                _estimate_guard(wf, store_obj, plan1)
-                neighbours: NeighbourGraph = decode(*store_obj.read(*state.located["neighbours"]))
+                    state.run(subset, get)
+                _estimate_guard(wf, store_obj, phase1.nodes)
+                neighbours: NeighbourGraph = decode(*store_obj.read(*state.located["neighbours"][:2]))
                 requests = model_requests(wf, neighbours)
                 if failed:  # a partial model is never assembled: keep the per-tow chains only
                     requests = [r for r in requests if r.tow is not None]
                     status = "partial"
-                plan2 = state.plan(requests)
-                state.execute(plan2, get)
+                state.run(requests, get)
                 if state.failed_labels():
                     status = "partial"
                 elif "export" in state.located:
-                    outputs = _write_outputs(store_obj, state.located["export"], out_dir)
+                    outputs = _write_outputs(store_obj, state.located["export"][:2], out_dir)
                     outputs += write_report(store_obj, state.located, _record(state, time.perf_counter() - start, outputs, out_dir, status), out_dir)
     except RunFailed as exc:
         status = "failed"
@@ -283,7 +317,7 @@ def _finish(state: _Run, start: float, outputs: list[str], out_dir: Path, status
     state.store.close_run(state.run_id, state.client_events)
     if status == "ok":
         state.store.write_ref(
-            state.loaded.workflow.name, [(stage, key, label) for label, (stage, key) in state.located.items()]
+            state.loaded.workflow.name, [(stage, key, label) for label, (stage, key, _content) in state.located.items()]
         )
         if outputs:
             (out_dir / "run.json").write_text(json.dumps(record, indent=2, sort_keys=True) + "\n", encoding="utf-8")
@@ -308,15 +342,32 @@ def plan(
     sources = tow_sources(wf, loaded.base_dir)
     plan1 = plan_nodes(geometry_requests(wf, loaded.base_dir, sources), store_obj, previous=previous)
     rows = [_row(n.label, n.stage, n.key, n.cached, n.why) for n in plan1.nodes]
-    neighbours_node = plan1.by_label["neighbours"]
-    if neighbours_node.cached:
-        neighbours = decode(*store_obj.read(neighbours_node.stage, neighbours_node.key))
-        known = {n.label: (n.stage, n.key) for n in plan1.nodes}
-        plan2 = plan_nodes(model_requests(wf, neighbours), store_obj, known=known, previous=previous)
-        rows += [_row(n.label, n.stage, n.key, n.cached, n.why) for n in plan2.nodes]
+    rows += [_waiting_row(r) for r in plan1.waiting]
+    known = {n.label: (n.stage, n.key, store_obj.content_digest(n.stage, n.key)) for n in plan1.nodes if n.cached}
+    if "neighbours" in known:
+        neighbours = decode(*store_obj.read(*known["neighbours"][:2]))
+        requests = model_requests(wf, neighbours)
+        unknown: list[tuple[NodeRequest, str]] = []  # wait for a node that must run first
+        while requests:
+            wave = plan_nodes(requests, store_obj, known=known, previous=previous)
+            if not wave.nodes:
+                break
+            rows += [_row(n.label, n.stage, n.key, n.cached, n.why) for n in wave.nodes]
+            known.update({n.label: (n.stage, n.key, store_obj.content_digest(n.stage, n.key)) for n in wave.nodes if n.cached})
+            requests = drop_blocked(wave.waiting, {n.label for n in wave.to_run}, unknown)
+        rows += [_waiting_row(r, blocker) for r, blocker in unknown]
     else:
         rows.append(_row("(tow chains, matrix, assembly, export)", "-", "", False, "planned after the geometry phase: the neighbour graph is not computed yet"))
     return rows
+
+
+def _waiting_row(request: NodeRequest, blocker: str | None = None) -> dict[str, Any]:
+    if blocker is None:
+        blocker = next((label for labels in request.inputs.values() for label in labels), "its inputs")
+    return {
+        "node": request.label, "stage": request.stage.name, "key": "", "status": "to run",
+        "why": f"waits for {blocker}: keyed from that output once computed (if unchanged, found cached)",
+    }
 
 
 def _row(label: str, stage: str, key: str, cached: bool, why: str) -> dict[str, Any]:

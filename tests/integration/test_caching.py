@@ -62,6 +62,7 @@ def test_perimeter_seeds_reruns_tow_meshes_but_not_geometry(baseline: dict, sess
 
 def test_moving_one_tow_reruns_its_chain_and_its_neighbours_only(baseline: dict, session_store: Path, tmp_path: Path) -> None:
     store = ArtifactStore(session_store)
+    wovenflow.run(PLAIN, store=session_store, out=tmp_path / "again", scheduler="sync", overrides=FAST)  # refs = baseline
     by_label = {e[2]: (e[0], e[1]) for e in store.refs()["plain_weave"]}
     neighbours = decode(*store.read(*by_label["neighbours"]))
     moved = neighbours.names[0]
@@ -70,17 +71,25 @@ def test_moving_one_tow_reruns_its_chain_and_its_neighbours_only(baseline: dict,
         overrides=[*FAST, f"geometry.generator.moves={{{moved}: [0.0, 0.0, 0.01]}}"],
     )
     graph = decode(*store.read(*{e[2]: (e[0], e[1]) for e in store.refs()["plain_weave"]}["neighbours"]))
-
-    def grow(names: set[str]) -> set[str]:
-        return names | {m for n in names for m in graph.neighbours_of(n)}
-
-    surface = grow({moved})  # the moved tow and the neighbours de-penetrating against it
-    meshes = grow(surface)
-    touches = grow(meshes)
+    near = {moved, *graph.neighbours_of(moved)}
+    ran: dict[str, set[str]] = {}
+    for event in store.run_log(record["run_id"]):
+        if event["event"] == "computed":
+            ran.setdefault(event["stage"], set()).add(event["tow"] or event["node"])
     computed = _computed(record)
-    assert computed["tow_surface"] == 1
-    assert computed["surface_depenetrate"] == len(surface)
-    assert computed["tow_profiles"] == computed["tow_mesh"] == len(surface)
-    assert computed["mesh_depenetrate"] == len(meshes)
-    assert computed["touch"] == len(touches)
+    assert ran["tow_surface"] == {moved}
+    # every per-tow contact node that ran belongs to the moved tow or a neighbour of it (early cutoff stops
+    # the wave where an upstream recomputed to the same content), and the moved tow's own chain ran whole
+    assert ran["surface_depenetrate"] == near  # each neighbour de-penetrates against the moved tow
+    for stage in ("tow_profiles", "tow_mesh", "mesh_depenetrate"):
+        assert moved in ran[stage] and ran[stage] <= near, (stage, ran[stage], near)
+    # a touch node reruns exactly when its tow's final mesh or a neighbour's changed content (early cutoff)
+    after = {e[2]: (e[0], e[1]) for e in store.refs()["plain_weave"]}
+    changed = {
+        name for name in graph.names
+        if store.content_digest(*after[f"mesh_depenetrate[{name}]"]) != store.content_digest(*by_label[f"mesh_depenetrate[{name}]"])
+    }
+    assert moved in changed and changed <= near
+    assert ran["touch"] == {n for n in graph.names if n in changed or changed & set(graph.neighbours_of(n))}
+    assert len(near) < len(graph.names)  # the test means something: some tows were left alone
     assert computed["neighbours"] == computed["matrix"] == computed["assembly"] == computed["export"] == 1

@@ -24,7 +24,11 @@ class ArtifactManifest(_Open):
     stage: str
     key: str = Field(description="64-hex BLAKE2b store key")
     params: dict[str, Any] = Field(description="The config slice the stage read")
-    inputs: dict[str, list[str]] = Field(description="Upstream keys by input name")
+    inputs: dict[str, list[str]] = Field(
+        description="Content digests of the upstream artifacts by input name (what the key is built from), "
+        "plus file:<name> digests of input files"
+    )
+    upstream: dict[str, list[str]] = Field(default_factory=dict, description="Upstream store keys by input name (provenance)")
     outputs: dict[str, str] = Field(description="Array name -> BLAKE2b digest of its canonical bytes")
     attrs_digest: str = Field(description="Digest of the non-array attributes")
     versions: dict[str, str] = Field(description="Stage version, source digest and engine versions")

@@ -1,6 +1,11 @@
 """Plan a run: key every node, prune what the store already holds, say why the rest must run.
 
-Keys are computed on the client before anything runs; the dask key name *is* the store key.
+A node's key covers its recipe and the *content digests* of the artifacts it reads (not their keys),
+so a node whose upstream was recomputed to identical content is still cached: early cutoff. The price is
+that a node can only be keyed once its inputs exist, so a run is planned in waves
+(:mod:`wovenflow.runtime.waves`): every node whose inputs are all in the store is keyed (and pruned when
+cached); the rest wait in :attr:`Plan.waiting` for the next wave. Keys are still computed on the
+client before their wave runs, and the dask key name *is* the store key.
 """
 
 from __future__ import annotations
@@ -9,11 +14,15 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+from wovenflow.errors import StoreError
 from wovenflow.graphspec import NodeRequest
 from wovenflow.runtime.keys import engine_versions, file_digest, node_key, source_digest
 from wovenflow.runtime.store import ArtifactStore
 
-__all__ = ["Plan", "PlannedNode", "plan_nodes"]
+__all__ = ["Located", "Plan", "PlannedNode", "plan_nodes"]
+
+#: Where an artifact is and what it holds: ``(stage, key, content digest)``.
+Located = tuple[str, str, str]
 
 
 @dataclass(frozen=True)
@@ -27,6 +36,7 @@ class PlannedNode:
     tow: str | None
     params: Mapping[str, Any]
     inputs: dict[str, list[tuple[str, str]]]
+    input_contents: dict[str, list[str]]
     versions: dict[str, str]
     file_digests: dict[str, str]
     file_paths: dict[str, str]
@@ -47,9 +57,10 @@ class PlannedNode:
             "manifest": {
                 "params": dict(self.params),
                 "inputs": {
-                    **{name: [k for _, k in entries] for name, entries in self.inputs.items()},
+                    **{name: list(contents) for name, contents in self.input_contents.items()},
                     **{f"file:{name}": [d] for name, d in self.file_digests.items()},
                 },
+                "upstream": {name: [k for _, k in entries] for name, entries in self.inputs.items()},
                 "versions": dict(self.versions),
             },
         }
@@ -57,9 +68,14 @@ class PlannedNode:
 
 @dataclass
 class Plan:
-    """Every node of a phase in dependency order."""
+    """The nodes of one wave in dependency order, and the requests that must wait for a later wave.
+
+    ``nodes`` are keyed (cached or to run); a request is in ``waiting`` when one of its inputs is still
+    to be computed (in this wave or a later one), so its key is not known yet.
+    """
 
     nodes: list[PlannedNode] = field(default_factory=list)
+    waiting: list[NodeRequest] = field(default_factory=list)
 
     @property
     def by_label(self) -> dict[str, PlannedNode]:
@@ -139,31 +155,36 @@ def _why(store: ArtifactStore, node: PlannedNode, previous: Mapping[str, tuple[s
 def plan_nodes(
     requests: Sequence[NodeRequest],
     store: ArtifactStore,
-    known: Mapping[str, tuple[str, str]] | None = None,
+    known: Mapping[str, Located] | None = None,
     previous: Mapping[str, tuple[str, str]] | None = None,
 ) -> Plan:
-    """Key and classify nodes.
+    """Key the nodes whose inputs all exist; put the others in ``waiting``.
 
     Parameters
     ----------
-    requests : the nodes of this phase (any order).
-    store : where cached artifacts are looked up.
-    known : label -> (stage, key) of nodes planned in earlier phases that these may read.
+    requests : the nodes still to plan (any order).
+    store : where cached artifacts (and the content digests of cached inputs) are looked up.
+    known : label -> ``(stage, key, content digest)`` of artifacts that exist (earlier waves or phases).
     previous : label -> (stage, key) of the last run of this workflow, to explain misses.
 
     """
     known = dict(known or {})
     previous = previous or {}
-    located: dict[str, tuple[str, str]] = dict(known)
+    located: dict[str, Located] = dict(known)
     plan = Plan()
     for request in _topological(requests, known):
+        labels = [label for labels in request.inputs.values() for label in labels]
+        if any(label not in located for label in labels):
+            plan.waiting.append(request)
+            continue
         spec = request.stage
         versions = {
             "stage_version": str(spec.version),
             "source": source_digest(tuple(spec.sources)),
             **engine_versions(spec.engines),
         }
-        inputs = {name: [located[label] for label in labels] for name, labels in request.inputs.items()}
+        inputs = {name: [located[label][:2] for label in labels] for name, labels in request.inputs.items()}
+        contents = {name: [located[label][2] for label in labels] for name, labels in request.inputs.items()}
         files = {name: file_digest(path) for name, path in request.files.items()}
         key = node_key(
             stage=spec.name,
@@ -171,10 +192,16 @@ def plan_nodes(
             source=versions["source"],
             engines={k: v for k, v in versions.items() if k not in ("stage_version", "source")},
             params=request.params,
-            inputs={name: [k for _, k in entries] for name, entries in inputs.items()},
+            inputs=contents,
             files=files,
         )
         cached = store.has(spec.name, key)
+        content = None
+        if cached:
+            try:
+                content = store.content_digest(spec.name, key)
+            except StoreError:
+                cached = False  # unreadable manifest: the store quarantined the entry, so it is recomputed
         node = PlannedNode(
             label=request.label,
             stage=spec.name,
@@ -182,7 +209,8 @@ def plan_nodes(
             func=spec.func,
             tow=request.tow,
             params=request.params,
-            inputs=inputs,
+            inputs={name: [(s, k) for s, k in entries] for name, entries in inputs.items()},
+            input_contents=contents,
             versions=versions,
             file_digests=files,
             file_paths={name: str(path) for name, path in request.files.items()},
@@ -191,6 +219,7 @@ def plan_nodes(
         )
         if not cached:
             node = PlannedNode(**{**node.__dict__, "why": _why(store, node, previous)})
-        located[request.label] = (spec.name, key)
+        else:
+            located[request.label] = (spec.name, key, str(content))
         plan.nodes.append(node)
     return plan

@@ -26,11 +26,12 @@ def snapshot(plan: Plan, events: Sequence[Mapping[str, Any]]) -> Snapshot:
         row = table.setdefault(node.stage, {"total": 0, "cached": 0, "done": 0, "running": 0, "failed": 0})
         row["total"] += 1
         row["cached"] += int(node.cached)
+    labels = {node.label for node in plan.nodes}
     started: dict[str, str] = {}
     finished: set[str] = set()
     for event in events:
         stage, label, kind = event.get("stage", ""), event.get("node", ""), event.get("event")
-        if stage not in table:
+        if stage not in table or label not in labels:
             continue
         if kind == "started":
             started[label] = stage

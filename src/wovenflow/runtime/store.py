@@ -155,8 +155,33 @@ class ArtifactStore:
 
     def manifest(self, stage: str, key: str) -> dict[str, Any]:
         """The manifest of a committed entry."""
+        if self._local:  # fast path: the group's zarr.json, without opening the group
+            path = self._group_path(stage, key)
+            if path is None:
+                raise StoreError(f"artifact {stage}/{key[:12]} is not in the store {self.root}")
+            try:
+                with open(os.path.join(path, "zarr.json"), encoding="utf-8") as handle:
+                    return dict(json.load(handle)["attributes"][_MANIFEST])
+            except (OSError, ValueError, KeyError, TypeError) as exc:
+                raise StoreError(f"artifact {stage}/{key[:12]} has no readable manifest: {exc}") from exc
         group: Any = self._open(stage, key)
         return dict(group.attrs[_MANIFEST])
+
+    def content_digest(self, stage: str, key: str) -> str:
+        """Digest of what an entry holds (its output digests and attributes digest), from its manifest.
+
+        Two entries with equal content digests decode to equal containers, whatever recipe made them;
+        downstream keys are built from these (early cutoff). An entry whose manifest cannot be read is
+        quarantined and :class:`StoreError` raised.
+        """
+        try:
+            manifest = self.manifest(stage, key)
+            content = {"outputs": dict(manifest["outputs"]), "attrs": str(manifest["attrs_digest"])}
+        except (StoreError, KeyError, TypeError, ValueError) as exc:
+            if self.has(stage, key):
+                self.quarantine(stage, key)
+            raise StoreError(f"artifact {stage}/{key[:12]} has no readable manifest ({exc}); moved to quarantine") from exc
+        return digest_bytes(canonical_json(content))
 
     def _open(self, stage: str, key: str) -> zarr.Group:
         path = self._group_path(stage, key)
