@@ -8,6 +8,7 @@ from typing import Any
 from rich.console import Console
 from rich.live import Live
 from rich.table import Table
+from rich.text import Text
 
 __all__ = ["LiveProgress", "print_table", "stderr"]
 
@@ -59,7 +60,8 @@ def print_table(rows: Sequence[Mapping[str, Any]], columns: Sequence[str], title
     stderr.print(table)
 
 
-def _fmt(value: Any) -> str:
+def _fmt(value: Any) -> Text:
+    """Plain text (labels like ``touch[warp_0]`` are not rich markup)."""
     if isinstance(value, float):
-        return f"{value:.4g}"
-    return str(value)
+        return Text(f"{value:.4g}")
+    return Text(str(value))
