@@ -7,6 +7,8 @@ a k-d tree on triangle centroids, the test itself is a vectorised Moller-Trumbor
 
 from __future__ import annotations
 
+from itertools import chain
+
 import numpy as np
 from scipy.spatial import cKDTree
 
@@ -52,11 +54,11 @@ def crossing_edges(
         return empty
     tree = cKDTree(centroid)
     lists = tree.query_ball_point(mid[near], half[near] + tri_radius)
-    counts = np.fromiter((len(x) for x in lists), dtype=np.int64, count=len(lists))
+    counts = np.fromiter(map(len, lists), dtype=np.int64, count=len(lists))
     if counts.sum() == 0:
         return empty
     e_ids = np.repeat(near, counts)
-    t_ids = np.fromiter((i for x in lists for i in x), dtype=np.int64, count=int(counts.sum()))
+    t_ids = np.fromiter(chain.from_iterable(lists), dtype=np.int64, count=int(counts.sum()))
     origin = a[e_ids]
     direction = b[e_ids] - origin
     v0, v1, v2 = tri[t_ids, 0], tri[t_ids, 1], tri[t_ids, 2]
