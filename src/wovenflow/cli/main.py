@@ -40,6 +40,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--workers", type=int, help="worker processes")
     p.add_argument("--keep-going", action="store_true", default=None, help="finish everything not depending on a failure")
     p.add_argument("--json", action="store_true", help="print the run record as the last line of stdout")
+    p.add_argument("--until", metavar="STAGE", help="run the stages up to this one only (e.g. touch: no matrix, no deck)")
 
     p = sub.add_parser("plan", help="dry run: which nodes are cached, which would run, and why")
     _common_run_args(p)
@@ -98,6 +99,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         if record and getattr(args, "json", False):
             print(json.dumps(record, sort_keys=True))
         return 1
+    except OSError as exc:  # e.g. the disk filled up while writing the outputs
+        _error(args, exc, 1)
+        return 1
     except KeyboardInterrupt:
         print("wovenflow: interrupted; the store keeps every node committed so far", file=sys.stderr)
         return 130
@@ -106,7 +110,8 @@ def main(argv: Sequence[str] | None = None) -> int:
 def _error(args: argparse.Namespace, exc: BaseException, code: int) -> None:
     if getattr(args, "debug", False):
         traceback.print_exception(exc, file=sys.stderr)
-    print(f"wovenflow: error: {exc}", file=sys.stderr)
+    message = " ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+    print(f"wovenflow: error: {message or type(exc).__name__}", file=sys.stderr)
 
 
 def entry() -> None:

@@ -31,8 +31,16 @@ def parse_override(text: str) -> tuple[str, Any]:
     try:
         value = yaml.safe_load(raw) if raw.strip() else ""
     except yaml.YAMLError as exc:
-        raise InputError(f"value {raw!r} is not valid YAML: {exc}", field=key) from None
+        raise InputError(f"value {raw!r} is not valid YAML: {_yaml_problem(exc)}", field=key) from None
     return key, value
+
+
+def _yaml_problem(exc: yaml.YAMLError) -> str:
+    """One line: what the YAML parser found and where (1-based line and column)."""
+    problem = getattr(exc, "problem", None) or str(exc).splitlines()[0]
+    mark = getattr(exc, "problem_mark", None)
+    where = f"line {mark.line + 1}, column {mark.column + 1}: " if mark is not None else ""
+    return f"{where}{problem}"
 
 
 def apply_overrides(raw: Mapping[str, Any], overrides: Iterable[str | tuple[str, Any]]) -> dict[str, Any]:
@@ -67,15 +75,42 @@ def validate_mapping(raw: Mapping[str, Any], file: Path | str | None = None) -> 
     try:
         return Workflow.model_validate(raw)
     except ValidationError as exc:
-        problems = []
+        errors = [(_user_loc(raw, error["loc"]), error) for error in exc.errors()]
+        specific = {loc for loc, error in errors if not str(error["type"]).endswith("_type")}
+        problems: list[str] = []
         first_field = None
-        for error in exc.errors():
-            loc = ".".join(str(p) for p in error["loc"] if not isinstance(p, int) or True)
+        for loc, error in errors:
+            if loc in specific and str(error["type"]).endswith("_type"):
+                continue  # a union member that does not apply (e.g. "not a string" for a box domain)
             first_field = first_field or loc
             value = error.get("input")
             shown = "" if isinstance(value, Mapping) else f" (got {value!r})"
-            problems.append(f"{loc or '<top>'}: {error['msg']}{shown}")
+            line = f"{loc or '<top>'}: {error['msg']}{shown}".replace("\n", "\\n")
+            if line not in problems:
+                problems.append(line)
         raise InputError("invalid workflow: " + "; ".join(problems), file=file, field=first_field) from None
+
+
+def _user_loc(raw: Any, loc: Iterable[int | str]) -> str:
+    """The dotted path of an error as the user wrote it: pydantic's union-member tags are dropped."""
+    parts: list[str] = []
+    node = raw
+    for part in loc:
+        inside_mapping = isinstance(node, Mapping) and part in node
+        inside_list = isinstance(node, list) and isinstance(part, int) and 0 <= part < len(node)
+        if inside_mapping or inside_list:
+            node = node[part]  # type: ignore[index]
+        elif _is_tag(str(part)):
+            continue
+        else:
+            node = None  # a missing or unknown key: keep its name, nothing below it exists
+        text = str(part)
+        parts.append(text if text.isprintable() and text.strip() == text and text else repr(text))
+    return ".".join(parts)
+
+
+def _is_tag(part: str) -> bool:
+    return part in ("str", "int", "float", "bool", "list", "dict", "none") or "[" in part or "-" in part
 
 
 def load_workflow_file(
@@ -91,8 +126,10 @@ def load_workflow_file(
         raise InputError("workflow file not found", file=file)
     try:
         raw = yaml.safe_load(file.read_text(encoding="utf-8"))
-    except (yaml.YAMLError, UnicodeDecodeError) as exc:
-        raise InputError(f"not a valid YAML file: {exc}", file=file) from None
+    except yaml.YAMLError as exc:
+        raise InputError(f"not a valid YAML file: {_yaml_problem(exc)}", file=file) from None
+    except (UnicodeDecodeError, OSError) as exc:
+        raise InputError(f"cannot read the workflow file: {exc}", file=file) from None
     if not isinstance(raw, Mapping):
         raise InputError(f"a workflow must be a YAML mapping, got {type(raw).__name__}", file=file)
     raw = apply_overrides(raw, overrides or ())

@@ -47,6 +47,8 @@ def read_surface_file(path: Path, tow: str | None = None) -> tuple[np.ndarray, n
         raise InputError(f"cannot read the file ({exc.strerror})", file=path, tow=tow) from exc
     if size == 0:
         raise InputError("the file is empty", file=path, tow=tow)
+    if suffix == ".stl":
+        _check_binary_stl(path, size, tow)
     import trimesh
 
     try:
@@ -64,3 +66,25 @@ def read_surface_file(path: Path, tow: str | None = None) -> tuple[np.ndarray, n
     if bad.any():
         raise InputError(f"{int(bad.sum())} vertices have NaN or infinite coordinates", file=path, tow=tow)
     return vertices, faces
+
+
+def _check_binary_stl(path: Path, size: int, tow: str | None) -> None:
+    """A binary STL must be exactly ``84 + 50 * count`` bytes (``count`` from its header)."""
+    with open(path, "rb") as handle:
+        head = handle.read(84)
+    if head.lstrip()[:5].lower() == b"solid":
+        try:
+            head.decode("ascii")
+            return  # an ASCII STL (trimesh parses and checks it)
+        except UnicodeDecodeError:
+            pass  # binary STLs may start with 'solid' too; the size decides
+    if size < 84:
+        raise InputError(f"not a readable STL mesh: {size} bytes, shorter than a binary STL header", file=path, tow=tow)
+    count = int(np.frombuffer(head[80:84], dtype="<u4")[0])
+    expected = 84 + 50 * count
+    if size < expected:
+        raise InputError(f"truncated binary STL: the header announces {count} triangles ({expected} bytes), "
+                         f"the file has {size} bytes", file=path, tow=tow)
+    if size > expected:
+        raise InputError(f"not a readable STL mesh: {size} bytes where the header announces {count} triangles "
+                         f"({expected} bytes)", file=path, tow=tow)

@@ -27,6 +27,8 @@ __all__ = [
     "loop_is_planar",
     "merge_vertices",
     "orient_consistently",
+    "polygon_crossings",
+    "self_intersections",
 ]
 
 
@@ -199,3 +201,59 @@ def fill_loops(
             n += 1
         new_faces.append(tri)
     return np.concatenate(new_vertices), np.concatenate(new_faces).astype(np.int64)
+
+
+def polygon_crossings(ring: np.ndarray) -> list[tuple[int, int]]:
+    """Pairs ``(i, j)`` of non-adjacent edges of a closed 3D polygon that cross (projected on its plane).
+
+    Edge ``i`` joins points ``i`` and ``i + 1`` (cyclically). A simple (non self-crossing) section gives
+    ``[]``. Cost O(k^2) for k points, fine for cross sections (k <= a few hundred).
+    """
+    p = np.asarray(ring, dtype=np.float64)
+    k = len(p)
+    if k < 4:
+        return []
+    centred = p - p.mean(axis=0)
+    normal = np.cross(centred, np.roll(centred, -1, axis=0)).sum(axis=0)
+    if not np.linalg.norm(normal) > 0:
+        _, _, vt = np.linalg.svd(centred, full_matrices=False)
+        normal = vt[-1]
+    normal = normal / np.linalg.norm(normal)
+    u = np.cross(normal, [1.0, 0.0, 0.0] if abs(normal[0]) < 0.9 else [0.0, 1.0, 0.0])
+    u /= np.linalg.norm(u)
+    v = np.cross(normal, u)
+    q = np.stack([centred @ u, centred @ v], axis=1)
+    a, b = q, np.roll(q, -1, axis=0)
+
+    def orient(p0: np.ndarray, p1: np.ndarray, p2: np.ndarray) -> np.ndarray:
+        return (p1[..., 0] - p0[..., 0]) * (p2[..., 1] - p0[..., 1]) - (p1[..., 1] - p0[..., 1]) * (p2[..., 0] - p0[..., 0])
+
+    ai, bi = a[:, None, :], b[:, None, :]
+    aj, bj = a[None, :, :], b[None, :, :]
+    d1, d2 = orient(ai, bi, aj), orient(ai, bi, bj)
+    d3, d4 = orient(aj, bj, ai), orient(aj, bj, bi)
+    cross = (d1 * d2 < 0) & (d3 * d4 < 0)
+    idx = np.arange(k)
+    gap = (idx[None, :] - idx[:, None]) % k
+    cross &= (gap > 1) & (gap < k - 1)  # adjacent edges share a point
+    i, j = np.nonzero(np.triu(cross))
+    return list(zip(i.tolist(), j.tolist(), strict=True))
+
+
+def self_intersections(vertices: np.ndarray, faces: np.ndarray, offset: float) -> int:
+    """Number of triangles of a closed outward surface that lie inside another part of it.
+
+    Each triangle's centroid is moved ``offset`` (length units) outward along its normal; on a surface
+    that does not intersect itself that point is outside (generalized winding number ~0), on one that
+    passes through itself it is inside the other part (~1). Winding numbers are libigl's.
+    """
+    from wovenflow.engines.winding import winding_numbers
+
+    v = np.asarray(vertices, dtype=np.float64)
+    f = np.asarray(faces, dtype=np.int64)
+    p = v[f]
+    normals = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    length = np.linalg.norm(normals, axis=1)
+    ok = length > 0
+    probes = p[ok].mean(axis=1) + offset * normals[ok] / length[ok, None]
+    return int((winding_numbers(v, f, probes) > 0.5).sum())

@@ -23,6 +23,7 @@ from wovenflow.errors import InputError
 from wovenflow.geometry.finish import close_surface, finish_tow, role_of
 from wovenflow.geometry.generators import build_from_spec, generator_domain, generator_specs
 from wovenflow.geometry.readers import read_surface_file
+from wovenflow.geometry.repair import polygon_crossings, self_intersections
 from wovenflow.geometry.sections import read_sections_file, sections_to_surface
 from wovenflow.geometry.tube import signed_volume
 
@@ -198,6 +199,11 @@ def load_tow_surface(source: TowSource, domain: DomainSurface, geometry: Mapping
         label = str(source.path)
     elif source.kind == "sections":
         sections = read_sections_file(Path(str(source.path)), str(source.spec.get("units", "mm")), tow=source.name)
+        for index, ring in enumerate(sections):
+            crossings = polygon_crossings(ring)
+            if crossings:
+                raise InputError(f"section {index} crosses itself (its edges {crossings[0][0]} and {crossings[0][1]} "
+                                 "intersect)", file=source.path, tow=source.name)
         try:
             vertices, faces = sections_to_surface(sections, report)
         except ValueError as exc:
@@ -219,5 +225,17 @@ def load_tow_surface(source: TowSource, domain: DomainSurface, geometry: Mapping
         label = f"texgen:{source.path}"
     else:
         raise InputError(f"unknown tow source kind {source.kind!r}", tow=source.name)
-    return finish_tow(source.name, source.role, vertices, faces, domain, geometry, label, report, file=source.path,
-                      nominal_axis=nominal)
+    tow = finish_tow(source.name, source.role, vertices, faces, domain, geometry, label, report, file=source.path,
+                     nominal_axis=nominal)
+    if source.kind != "spec":  # user geometry; the generators' tows are simple by construction
+        _check_simple(tow, source)
+    return tow
+
+
+def _check_simple(tow: TowSurface, source: TowSource) -> None:
+    """Refuse a tow surface that passes through itself (its inside would be counted twice)."""
+    diagonal = float(np.linalg.norm(np.ptp(tow.vertices, axis=0)))
+    inside = self_intersections(tow.vertices, tow.faces, 1e-3 * diagonal)
+    if inside > max(3, len(tow.faces) // 1000):
+        raise InputError(f"the surface intersects itself: {inside} of its {len(tow.faces)} triangles lie inside "
+                         "another part of the tow", file=source.path, tow=source.name)
