@@ -244,6 +244,7 @@ def run(
     keep_going: bool | None = None,
     progress: ProgressCallback | None = None,
     phases: int = 2,
+    until: str | None = None,
 ) -> dict[str, Any]:
     """Run a workflow end to end and return its run record.
 
@@ -258,6 +259,8 @@ def run(
     keep_going : finish every node that does not depend on a failed one.
     progress : called with per-stage counts while nodes run.
     phases : 1 runs only the geometry phase (used by ``validate``).
+    until : run only the stages up to and including this one (e.g. ``"touch"``: every per-tow stage, no
+        matrix, assembly or export); nothing is written to ``out``.
 
     Raises
     ------
@@ -273,14 +276,17 @@ def run(
     n_workers = workers or wf.runtime.workers
     going = wf.runtime.keep_going if keep_going is None else keep_going
     out_dir = Path(out) if out is not None else Path("out") / wf.name
+    if until is not None and until not in STAGE_ORDER:
+        raise InputError(f"unknown stage {until!r}: use one of {', '.join(STAGE_ORDER)}", field="until")
+    wanted = set(STAGE_ORDER[: STAGE_ORDER.index(until) + 1] if until else STAGE_ORDER)
     state = _Run(loaded, store_obj, sched, n_workers, going, progress)
     outputs: list[str] = []
     status = "ok"
     try:
         sources = tow_sources(wf, loaded.base_dir)
         with open_scheduler(sched, n_workers) as get:
-            phase1 = state.run(geometry_requests(wf, loaded.base_dir, sources), get)
-            if phases >= 2:
+            phase1 = state.run([r for r in geometry_requests(wf, loaded.base_dir, sources) if r.stage.name in wanted], get)
+            if phases >= 2 and "neighbours" in wanted:
                 failed = state.failed_labels()
                 good = [s for s in sources if f"tow_surface[{s.name}]" in state.located]
                 if "domain" not in state.located or not good:
@@ -290,7 +296,7 @@ def run(
                     state.run(subset, get)
                 _estimate_guard(wf, store_obj, phase1.nodes)
                 neighbours: NeighbourGraph = decode(*store_obj.read(*state.located["neighbours"][:2]))
-                requests = model_requests(wf, neighbours)
+                requests = [r for r in model_requests(wf, neighbours) if r.stage.name in wanted]
                 if failed:  # a partial model is never assembled: keep the per-tow chains only
                     requests = [r for r in requests if r.tow is not None]
                     status = "partial"

@@ -41,7 +41,7 @@ def cmd_run(args: argparse.Namespace) -> int:
     with LiveProgress(enabled=not args.quiet and sys.stderr.isatty()) as live:
         record = api.run(
             args.workflow, store=args.store, out=args.out, scheduler=args.scheduler, workers=args.workers,
-            overrides=args.overrides, keep_going=args.keep_going, progress=live.update,
+            overrides=args.overrides, keep_going=args.keep_going, progress=live.update, until=args.until,
         )
     _print_record(record, args.json, args.quiet)
     if not args.quiet:
