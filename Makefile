@@ -42,8 +42,8 @@ demo: $(STAMP) ## Run workflows/plain_weave.yaml and say where the outputs are
 	$(BIN)/wovenflow run workflows/plain_weave.yaml --out out/plain_weave
 	@echo "outputs: $$(pwd)/out/plain_weave"
 
-bench: $(STAMP) ## Benchmarks (tests/benchmarks): prints a table, writes benchmarks.json
-	$(BIN)/python tests/benchmarks/run_benchmarks.py
+bench: $(STAMP) ## Benchmarks (tests/benchmarks, the paper cell): table + benchmarks.json; BENCH_ARGS=--quick for a short run
+	$(BIN)/python tests/benchmarks/run_benchmarks.py $(BENCH_ARGS)
 
 schemas: $(STAMP) ## Write data_schemas/*.json from the models
 	$(BIN)/wovenflow schema
