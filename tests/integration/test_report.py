@@ -14,7 +14,7 @@ from wovenflow.export.reader import elements, read_keywords, sets
 from wovenflow.report import PICTURES
 from wovenflow.runtime.store import ArtifactStore
 
-from .conftest import ROOT
+from .conftest import FAST, PLAIN, ROOT
 
 SCHEMA = json.loads((ROOT / "data_schemas" / "report.schema.json").read_text())
 #: Five positive tetrahedra of a hexahedron (a different split from the exporter's six).
@@ -121,3 +121,18 @@ def test_report_command_regenerates_from_the_store_without_computing(baseline: d
     assert {k: v for k, v in again["run"].items() if k != "wall_seconds"} == {k: v for k, v in report["run"].items() if k != "wall_seconds"}
     assert again["run"]["wall_seconds"] == baseline["wall_seconds"]
     assert main(["report", str(tmp_path)]) == 2  # no run.json: bad input
+
+
+def test_run_prints_the_summary_at_the_end(baseline: dict, session_store: Path, tmp_path: Path,
+                                           capsys: pytest.CaptureFixture[str]) -> None:
+    args = ["run", str(PLAIN), "--store", str(session_store), "--out", str(tmp_path), "--scheduler", "sync"]
+    for item in FAST:
+        args += ["--set", item]
+    assert main(args) == 0  # everything cached: only the files and the report are written
+    err = capsys.readouterr().err
+    report = json.loads((tmp_path / "report.json").read_text())
+    assert report["run"]["computed"] == 0 and report["run"]["cache_hits"] > 0
+    assert "fiber volume fraction" in err and f"{100 * report['volume_fractions']['fiber']:.2f} %" in err
+    for row in report["table"]:
+        assert row["item"] in err
+    assert str(tmp_path / "report.html") in err.replace("\n", "")
