@@ -8,6 +8,8 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from rich.markup import escape
+
 from wovenflow.cli.display import print_table, stderr
 
 __all__ = ["print_report", "print_report_of_run", "report_command"]
@@ -25,8 +27,8 @@ def print_report(report: Mapping[str, Any], folder: str = "") -> None:
     if warnings:
         stderr.print(f"[yellow]{len(warnings)} warning(s)[/yellow]:")
         for w in warnings[:20]:
-            where = f" [{w['tow']}]" if w.get("tow") else ""
-            stderr.print(f"  [yellow]{w['kind']}[/yellow]{where}: {w['message']}", markup=True, highlight=False)
+            where = escape(f" [{w['tow']}]") if w.get("tow") else ""
+            stderr.print(f"  [yellow]{escape(w['kind'])}[/yellow]{where}: {escape(w['message'])}", highlight=False)
         if len(warnings) > 20:
             stderr.print(f"  ... and {len(warnings) - 20} more in report.json")
     else:
