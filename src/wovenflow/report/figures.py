@@ -209,7 +209,7 @@ def quality_picture(hex_quality: np.ndarray, hex_roles: np.ndarray, tet_quality:
                                                  (tet_quality, tet_low, "matrix C3D10: mean ratio"))):
         ax = fig.add_axes((0.08 + 0.5 * slot, 0.15, 0.39, 0.72))
         start = min(0.0, float(values.min())) if len(values) else 0.0
-        bins = np.linspace(start, 1.0, 41)
+        bins = np.linspace(start, 1.0, 41).tolist()
         if slot == 0 and len(values):
             roles = [str(r) for r in np.unique(hex_roles)]
             ax.hist([values[hex_roles == r] for r in roles], bins=bins, stacked=True, label=roles,
