@@ -8,6 +8,7 @@ what it runs.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -77,16 +78,23 @@ def run_tow_mesh(inputs: Inputs, params: Mapping[str, Any], context: Context) ->
 
 def run_mesh_depenetrate(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
     """Remove interpenetration of one swept tow with its neighbours."""
+    from wovenflow.contact.checks import pair_overlaps
     from wovenflow.contact.meshes import depenetrate_mesh
 
-    return depenetrate_mesh(inputs["mesh"][0], inputs["neighbours"], params)
+    mesh = inputs["mesh"][0]
+    moved = depenetrate_mesh(mesh, inputs["neighbours"], params)
+    record = {**moved.report.get("depenetration", {}), "overlap_before": pair_overlaps(mesh, inputs["neighbours"])}
+    return dataclasses.replace(moved, report={**moved.report, "depenetration": record})
 
 
 def run_touch(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
     """Classify one tow's skin faces: touching a neighbour or facing the matrix."""
+    from wovenflow.contact.checks import pair_overlaps
     from wovenflow.contact.touch import detect_touch
 
-    return detect_touch(inputs["mesh"][0], inputs["neighbours"], params)
+    touch = detect_touch(inputs["mesh"][0], inputs["neighbours"], params)
+    record = {**touch.report.get("touch", {}), "overlap_after": pair_overlaps(inputs["mesh"][0], inputs["neighbours"])}
+    return dataclasses.replace(touch, report={**touch.report, "touch": record})
 
 
 def run_matrix(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:

@@ -98,6 +98,11 @@ def test_pushed_orthogonal_weave_overlaps_before_and_not_after(pushed: dict) -> 
     after = _check_end_state(pushed)
     for (a, b), volume in before.items():
         assert after["|".join(sorted((a, b)))] <= 1e-3 * volume
+    # the per-tow records of the global overlap (each pair counted once) agree with the independent check
+    before_total = sum(sum(m.report["depenetration"]["overlap_before"].values()) for m in pushed["meshes"].values())
+    after_total = sum(sum(t.report["touch"]["overlap_after"].values()) for t in pushed["touches"].values())
+    assert before_total > 1e-3 and after_total == pytest.approx(sum(after.values()), abs=1e-12)
+    assert after_total <= 1e-3 * before_total
     moved = {n: m.report["depenetration"]["nodes_moved"] for n, m in pushed["meshes"].items()}
     assert moved["warp_0_0"] > 0 and moved["weft_1_2"] > 0
     # each side moves about half of the 0.03 mm overlap (the other side moves the rest)

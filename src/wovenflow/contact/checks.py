@@ -11,7 +11,7 @@ from wovenflow.data.towmesh import TowMesh
 from wovenflow.engines import manifold
 from wovenflow.engines.winding import point_mesh_distances, winding_numbers
 
-__all__ = ["closed_skin", "max_penetration", "overlap_table", "overlap_volume"]
+__all__ = ["closed_skin", "max_penetration", "overlap_table", "overlap_volume", "pair_overlaps"]
 
 
 def closed_skin(tow: TowMesh | TowSurface) -> tuple[np.ndarray, np.ndarray]:
@@ -72,3 +72,23 @@ def overlap_table(tows: Sequence[TowMesh | TowSurface], grow: float = 0.0) -> di
     volumes, _ = manifold.pairwise_overlap_volumes(skins, np.array(pairs, dtype=np.int64))
     table = {"|".join(sorted((tows[i].name, tows[j].name))): float(v) for (i, j), v in zip(pairs, volumes, strict=True)}
     return dict(sorted(table.items()))
+
+
+def pair_overlaps(tow: TowMesh | TowSurface, neighbours: Sequence[TowMesh | TowSurface]) -> dict[str, float]:
+    """Shared volume (length^3) of ``tow`` with each neighbour whose name sorts after its own.
+
+    Each unordered pair is thus counted by exactly one of its two tows, so summing the per-tow records
+    gives the model's total overlap. Pairs whose bounding boxes do not meet are 0.0 without a boolean.
+    """
+    points, triangles = closed_skin(tow)
+    lo, hi = points.min(axis=0), points.max(axis=0)
+    out: dict[str, float] = {}
+    for other in sorted(neighbours, key=lambda t: t.name):
+        if other.name <= tow.name:
+            continue
+        other_points, other_triangles = closed_skin(other)
+        if np.any(other_points.min(axis=0) > hi) or np.any(other_points.max(axis=0) < lo):
+            out[other.name] = 0.0
+            continue
+        out[other.name] = float(manifold.overlap_volume((points, triangles), (other_points, other_triangles)))
+    return out
