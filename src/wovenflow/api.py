@@ -420,52 +420,23 @@ def write_report(
 ) -> list[str]:
     """Write ``report.json``, ``report.html`` and the pictures of a finished run into ``out_dir``.
 
-    Reads the stored artifacts ``located`` names (label -> ``(stage, key, ...)``): the assembled model,
-    each tow's input surface, final mesh and touch classes, the matrix, one tow's profiles; nothing is
-    recomputed. The export node's ``export.report`` / ``export.pictures`` switches are honoured. Returns
-    the paths written.
+    ``located`` maps node labels to ``(stage, key, ...)``; the report reads those stored artifacts and
+    recomputes nothing. The export node's ``export.report`` / ``export.pictures`` switches are honoured.
+    Returns the paths written.
     """
-    from wovenflow.report import ReportInputs, pick_tows, report_files, tow_skin
+    from wovenflow.report import gather_inputs, report_files, report_switches
 
     where = {label: (str(v[0]), str(v[1])) for label, v in located.items()}
-    switches: dict[str, Any] = {"report": True, "pictures": True}
-    if "export" in where:
-        switches.update(store.manifest(*where["export"])["params"].get("export") or {})
+
+    def params(label: str) -> dict[str, Any]:
+        return dict(store.manifest(*where[label])["params"])
+
+    switches = report_switches(where, params)
     if not switches["report"] or "assembly" not in where:
         return []
-
-    def load(label: str) -> Any:
-        return decode(*store.read(*where[label]))
-
-    model = load("assembly")
-    names = model.tow_names
-    touches = {n: load(f"touch[{n}]") for n in names if f"touch[{n}]" in where}
-    touch_reports = {n: dict(t.report) for n, t in touches.items()}
-    profile_name, touch_name = pick_tows(names, model.tow_roles, touch_reports)
-    surface_reports, volumes, moved, mesh_reports, skins, kept = {}, {}, {}, {}, {}, {}
-    for name in names:
-        if f"tow_surface[{name}]" in where:
-            surface = load(f"tow_surface[{name}]")
-            surface_reports[name], volumes[name] = dict(surface.report), surface.volume
-        if f"surface_depenetrate[{name}]" in where:
-            moved[name] = dict(load(f"surface_depenetrate[{name}]").report)
-        mesh = load(f"mesh_depenetrate[{name}]")
-        mesh_reports[name], skins[name] = dict(mesh.report), tow_skin(mesh)
-        if name in (profile_name, touch_name):
-            kept[name] = mesh
-    units = ""
-    if names and f"tow_surface[{names[0]}]" in where:
-        units = str(store.manifest(*where[f"tow_surface[{names[0]}]"])["params"].get("units", ""))
-    inputs = ReportInputs(
-        model=model, surface_reports=surface_reports, surface_volumes=volumes, moved_surface_reports=moved,
-        mesh_reports=mesh_reports, touch_reports=touch_reports,
-        matrix_report=dict(load("matrix").report) if "matrix" in where else {},
-        profile_tow=(load(f"tow_profiles[{profile_name}]"), kept[profile_name]) if f"tow_profiles[{profile_name}]" in where else None,
-        touch_tow=(kept[touch_name], touches[touch_name]) if touch_name in touches else None,
-        failures=list(record.get("failures") or []), units=units,
-    )
+    inputs, skins = gather_inputs(where, lambda label: decode(*store.read(*where[label])), params, list(record.get("failures") or []))
     source = {"store": store.root, "run_id": record.get("run_id", ""), "artifacts": {k: list(v) for k, v in sorted(where.items())}}
-    _report, files = report_files(inputs, record, skins, pictures=bool(switches["pictures"]), source=source)
+    _report, files = report_files(inputs, record, skins, pictures=switches["pictures"], source=source)
     folder = Path(out_dir)
     folder.mkdir(parents=True, exist_ok=True)
     written = []
@@ -481,36 +452,32 @@ def write_report(
 def report(out_dir: str | os.PathLike[str], *, store: str | os.PathLike[str] | None = None) -> dict[str, Any]:
     """Regenerate the report of a finished run in ``out_dir`` from the store (nothing is recomputed).
 
-    ``out_dir/run.json`` names the store and the workflow; the artifacts are the ones the previous report
-    recorded (``report.json`` ``source.artifacts``), else the workflow's gc root ``refs/<workflow>.json``.
+    ``out_dir/run.json`` names the store, the run and the workflow; the artifacts are found by
+    :func:`wovenflow.report.locate_artifacts` (the previous report, else the run's log, else the refs).
     Returns the report dict.
 
     Raises
     ------
     InputError
-        ``run.json`` is missing (the folder holds no finished run).
+        ``run.json`` is missing (the folder holds no finished run), or no model is found.
     StoreError
         An artifact is no longer in the store (``cache gc`` removed it): rerun the workflow.
 
     """
+    from wovenflow.report import locate_artifacts
+
     folder = Path(out_dir)
-    run_path = folder / "run.json"
+    run_path, report_path = folder / "run.json", folder / "report.json"
     if not run_path.is_file():
         raise InputError("not found; `wovenflow run` writes it next to the model files", file=str(run_path))
     record = json.loads(run_path.read_text(encoding="utf-8"))
     store_obj = ArtifactStore(store or record["store"])
-    located: dict[str, tuple[str, str]] = {}
-    previous_report = folder / "report.json"
-    if previous_report.is_file():
-        try:
-            artifacts = json.loads(previous_report.read_text(encoding="utf-8"))["source"]["artifacts"]
-            located = {label: (v[0], v[1]) for label, v in artifacts.items()}
-        except (ValueError, KeyError, TypeError):
-            located = {}
-    if not located:
-        located = _previous(store_obj, record["workflow"])
+    located = locate_artifacts(
+        report_path.read_text(encoding="utf-8") if report_path.is_file() else None,
+        lambda: store_obj.run_log(str(record["run_id"])), lambda: _previous(store_obj, record["workflow"]),
+    )
     if "assembly" not in located:
         raise InputError(f"the store {store_obj.root} holds no assembled model for workflow {record['workflow']!r}; rerun it", file=str(run_path))
     write_report(store_obj, located, record, folder)
-    result: dict[str, Any] = json.loads(previous_report.read_text(encoding="utf-8"))
+    result: dict[str, Any] = json.loads(report_path.read_text(encoding="utf-8"))
     return result

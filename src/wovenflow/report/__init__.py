@@ -2,13 +2,15 @@
 
 Pure functions on the stored containers and the run record: :func:`build_report` (the JSON dict, schema
 ``data_schemas/report.schema.json``), the PNG pictures of :mod:`wovenflow.report.figures` (headless Agg),
-:func:`report_html` (a self-contained page) and :func:`report_files`, which makes all of them. The front
-(:func:`wovenflow.api.write_report`) reads the artifacts from the store and writes the files.
+:func:`report_html` (a self-contained page) and :func:`report_files`, which makes all of them. :func:`gather_inputs`
+collects the inputs through callables the front (:func:`wovenflow.api.write_report`) gives it, so the
+package never touches the store.
 """
 
 from wovenflow.report.build import build_report, element_quality
 from wovenflow.report.figures import tow_skin
 from wovenflow.report.files import PICTURES, report_files
+from wovenflow.report.gather import gather_inputs, locate_artifacts, report_switches
 from wovenflow.report.html import report_html
 from wovenflow.report.inputs import ReportInputs, pick_tows
 from wovenflow.report.summary import paper_table, report_warnings
@@ -18,10 +20,13 @@ __all__ = [
     "ReportInputs",
     "build_report",
     "element_quality",
+    "gather_inputs",
+    "locate_artifacts",
     "paper_table",
     "pick_tows",
     "report_files",
     "report_html",
+    "report_switches",
     "report_warnings",
     "tow_skin",
 ]
