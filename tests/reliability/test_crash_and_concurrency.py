@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -27,13 +28,23 @@ def _cli(store: Path, out: Path, *extra: str) -> list[str]:
 
 
 #: fTetWild is not deterministic (measured: three calls on one input gave 6273, 6236 and 6281 tets, even with
-#: num_threads=1), so the matrix and what is built from it are compared by key, not by content.
+#: num_threads=1). Keys are built from upstream *contents*, so the matrix key is reproducible but its content
+#: is not, and the keys of assembly and export (built from the matrix content) change with it.
 FROM_TETWILD = {"matrix", "assembly", "export"}
 
 
 def _digests(store: ArtifactStore) -> dict[tuple[str, str], dict[str, str]]:
-    """Output digests by (stage, key); stages built on TetWild keep only their key."""
-    return {(s, k): {} if s in FROM_TETWILD else store.manifest(s, k)["outputs"] for s, k in store.entries()}
+    """Output digests by (stage, key) of the deterministic stages, the matrix by key only, and one entry
+    per stage (no key) for assembly and export, which must exist exactly once and be sound."""
+    out: dict[tuple[str, str], dict[str, str]] = {}
+    for stage, key in store.entries():
+        assert store.verify(stage, key) == [], f"{stage}/{key} is not sound"
+        if stage in ("assembly", "export"):
+            assert (stage, "") not in out, f"two {stage} entries"
+            out[(stage, "")] = {}
+        else:
+            out[(stage, key)] = {} if stage in FROM_TETWILD else store.manifest(stage, key)["outputs"]
+    return out
 
 
 @pytest.fixture(scope="module")
@@ -92,4 +103,62 @@ def test_two_runs_at_once_both_finish_and_commit_each_artifact_once(reference, t
     store = ArtifactStore(store_dir)
     assert _digests(store) == _digests(ref_store)
     computed = [sum(c["computed"] for c in r["stages"].values()) for r in records]
-    assert sum(computed) == len(_digests(store)), "every artifact is committed exactly once across the two runs"
+    assert sum(computed) == len(list(store.entries())), "every artifact is committed exactly once across the two runs"
+    assert all(r["lost_races"] >= 0 for r in records)
+
+
+def test_corrupt_chunk_and_deleted_file_are_reported_and_only_they_recompute(reference, tmp_path: Path) -> None:
+    _, ref_store = reference
+    store_dir = tmp_path / "store"
+    shutil.copytree(ref_store.root, store_dir)
+    store = ArtifactStore(store_dir)
+    by_stage: dict[str, list[str]] = {}
+    for stage, key in store.entries():
+        by_stage.setdefault(stage, []).append(key)
+    flipped = ("tow_mesh", sorted(by_stage["tow_mesh"])[0])
+    deleted = ("touch", sorted(by_stage["touch"])[-1])
+    chunk = max((p for p in Path(store.entry_path(*flipped)).rglob("*") if p.is_file() and p.name != "zarr.json"),
+                key=lambda p: p.stat().st_size)
+    data = bytearray(chunk.read_bytes())
+    data[len(data) // 3] ^= 0x5A
+    chunk.write_bytes(bytes(data))
+    next(p for p in Path(store.entry_path(*deleted)).rglob("*") if p.is_file() and p.name != "zarr.json").unlink()
+    verify = subprocess.run([sys.executable, "-m", "wovenflow", "cache", "verify", "--store", str(store_dir)],
+                            cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert verify.returncode == 1
+    assert f"BAD tow_mesh/{flipped[1]}" in verify.stdout and f"BAD touch/{deleted[1]}" in verify.stdout
+    assert "2 bad" in verify.stdout
+    record = wovenflow.run(PLAIN, store=store_dir, out=tmp_path / "out", scheduler="sync", overrides=FAST)
+    assert record["status"] == "ok"
+    computed = {stage: c["computed"] for stage, c in record["stages"].items() if c["computed"]}
+    assert computed == {"tow_mesh": 1, "touch": 1}, "only the two damaged artifacts (same content: early cutoff)"
+    assert _digests(ArtifactStore(store_dir)) == _digests(ref_store)
+
+
+def test_disk_full_during_a_commit_is_reported_and_leaves_no_partial_entry(tmp_path: Path, monkeypatch, capsys) -> None:
+    import errno
+
+    import zarr.storage
+
+    from wovenflow.cli.main import main as cli_main
+
+    real_set = zarr.storage.LocalStore.set
+    calls = {"n": 0}
+
+    async def full(self, key, value):
+        calls["n"] += 1
+        if calls["n"] >= 6:
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return await real_set(self, key, value)
+
+    monkeypatch.setattr(zarr.storage.LocalStore, "set", full)
+    store_dir = tmp_path / "store"
+    code = cli_main(["--quiet", "validate", str(PLAIN), "--store", str(store_dir)])
+    err = capsys.readouterr().err.strip()
+    assert code == 1
+    assert len(err.splitlines()) == 1 and "No space left on device" in err and "cannot commit" in err, err
+    store = ArtifactStore(store_dir)
+    assert os.listdir(store_dir / "tmp") == []
+    assert all(store.verify(s, k) == [] for s, k in store.entries())
+    monkeypatch.setattr(zarr.storage.LocalStore, "set", real_set)
+    assert cli_main(["--quiet", "validate", str(PLAIN), "--store", str(store_dir)]) == 0

@@ -111,6 +111,9 @@ def _error(args: argparse.Namespace, exc: BaseException, code: int) -> None:
     if getattr(args, "debug", False):
         traceback.print_exception(exc, file=sys.stderr)
     message = " ".join(line.strip() for line in str(exc).splitlines() if line.strip())
+    node = getattr(exc, "node", None)
+    if node and node not in message:
+        message = f"node {node} failed: {message}"
     print(f"wovenflow: error: {message or type(exc).__name__}", file=sys.stderr)
 
 

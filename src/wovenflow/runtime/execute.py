@@ -206,6 +206,8 @@ def _failed(store: ArtifactStore, run_id: str, base: Mapping[str, Any], options:
         _record_failure(store, run_id, base, exc, seconds, traceback.format_exc(limit=20))
     if options.get("keep_going"):
         return {FAILED: base["node"], "error": _message(exc), "error_type": type(exc).__name__}
+    if isinstance(exc, WovenflowError):
+        exc.node = base["node"]  # type: ignore[attr-defined]  # travels with the pickled error; the CLI names it
     if exc.__traceback__ is None:
         raise exc
     raise exc.with_traceback(exc.__traceback__)
