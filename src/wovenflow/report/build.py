@@ -32,9 +32,19 @@ VOLUME_CHANGE_LIMIT = 0.02
 ELEMENT_TYPES = ("C3D10", "C3D8R", "C3D6", "COH3D8", "COH3D6")
 
 
+#: Elements per chunk of the per-element measures (bounds the temporaries to some tens of MB).
+CHUNK = 50_000
+
+
+def _chunked(measure: Any, points: np.ndarray, conn: np.ndarray) -> np.ndarray:
+    if len(conn) <= CHUNK:
+        return np.asarray(measure(points, conn), dtype=float)
+    return np.concatenate([measure(points, conn[i : i + CHUNK]) for i in range(0, len(conn), CHUNK)]).astype(float)
+
+
 def element_quality(model: AssembledModel) -> dict[str, np.ndarray]:
     """Per-element quality: ``hex`` (h,) minimum corner scaled Jacobian, ``tet`` (t,) mean ratio in [0, 1]."""
-    return {"hex": hex_quality(model.nodes, model.hexahedra), "tet": tet_mean_ratio(model.nodes, model.tets)}
+    return {"hex": _chunked(hex_quality, model.nodes, model.hexahedra), "tet": _chunked(tet_mean_ratio, model.nodes, model.tets)}
 
 
 def _stats(values: np.ndarray, low: float) -> dict[str, Any]:
@@ -56,8 +66,8 @@ def _tows(inputs: ReportInputs, quality: dict[str, np.ndarray]) -> list[dict[str
     wedge_count = np.bincount(model.wedge_tow, minlength=n)
     coh8 = np.bincount(model.coh8_tow, minlength=n)
     coh6 = np.bincount(model.coh6_tow, minlength=n)
-    vol_out = np.bincount(model.hex_tow, weights=hex_volumes(model.nodes, model.hexahedra), minlength=n)
-    vol_out = vol_out + np.bincount(model.wedge_tow, weights=wedge_volumes(model.nodes, model.wedges), minlength=n)
+    vol_out = np.bincount(model.hex_tow, weights=_chunked(hex_volumes, model.nodes, model.hexahedra), minlength=n)
+    vol_out = vol_out + np.bincount(model.wedge_tow, weights=_chunked(wedge_volumes, model.nodes, model.wedges), minlength=n)
     rows = []
     for t, (name, role) in enumerate(zip(model.tow_names, model.tow_roles, strict=True)):
         mesh_report = dict(inputs.mesh_reports.get(name, {}))
@@ -97,7 +107,7 @@ def _matrix(inputs: ReportInputs, quality: dict[str, np.ndarray]) -> dict[str, A
     keys = ("radius_ratio_min", "radius_ratio_mean", "min_dihedral_deg", "max_dihedral_deg", "domain_volume", "engine", "route")
     return {
         "tets": len(model.tets),
-        "volume": float(tet_volumes(model.nodes, model.tets).sum()) if len(model.tets) else 0.0,
+        "volume": float(_chunked(tet_volumes, model.nodes, model.tets).sum()) if len(model.tets) else 0.0,
         "mean_ratio": _stats(quality["tet"], LOW_TET_RATIO),
         **{k: jsonable(rep[k]) for k in keys if k in rep},
     }

@@ -178,7 +178,7 @@ def matrix_cut_picture(model: AssembledModel, tow: int = 0) -> bytes:
     axis, at = cut_plane(model, tow)
     camera = Camera(azim=-60.0, elev=25.0)
     if len(corners):
-        centroid = model.nodes[corners].mean(axis=1)[:, axis]
+        centroid = model.nodes[:, axis][corners].mean(axis=1)
         side = 1.0 if camera.basis[2][axis] < 0 else -1.0  # keep the half away from the viewer
         keep = side * (centroid - at) > 0
         if keep.sum() > MAX_CUT_TETS:

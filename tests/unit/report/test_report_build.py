@@ -94,3 +94,14 @@ def test_pick_tows_prefers_a_binder_else_the_most_touching_tow():
     assert pick_tows(("f0", "f1"), ("weft", "weft"), {}) == ("f0", "f0")
     with pytest.raises(ValueError):
         pick_tows((), (), {})
+
+
+def test_chunked_measures_equal_the_whole_array(inputs, record, monkeypatch):
+    from wovenflow.report import build
+
+    whole = build_report(inputs, record)
+    monkeypatch.setattr(build, "CHUNK", 7)  # chunks that split the elements of every tow
+    chunked = build_report(inputs, record)
+    assert chunked["tows"] == whole["tows"] and chunked["matrix"] == whole["matrix"]
+    q = build.element_quality(inputs.model)
+    assert len(q["hex"]) == len(inputs.model.hexahedra) and len(q["tet"]) == len(inputs.model.tets)
