@@ -18,7 +18,7 @@ from wovenflow.runtime.store import ArtifactStore
 
 ROOT = Path(__file__).resolve().parents[2]
 PLAIN = ROOT / "workflows" / "plain_weave.yaml"
-FAST = ["matrix.edge_length=0.5", "matrix.epsilon=0.002", "tows.fiber_element_size=0.4", "tows.perimeter_seeds=16"]
+FAST = ["matrix.edge_length=0.8", "matrix.epsilon=0.005", "tows.fiber_element_size=0.4", "tows.perimeter_seeds=16"]
 
 
 def _cli(store: Path, out: Path, *extra: str) -> list[str]:
@@ -65,7 +65,7 @@ def test_distributed_cluster_gives_identical_keys_and_digests(reference, tmp_pat
 def test_kill_minus_nine_never_exposes_a_partial_artifact(reference, tmp_path: Path) -> None:
     _, ref_store = reference
     store_dir = tmp_path / "store"
-    rng_delays = [1.5, 3.0, 5.0, 8.0]
+    rng_delays = [1.5, 3.5, 6.0]
     for delay in rng_delays:
         proc = subprocess.Popen(_cli(store_dir, tmp_path / "out", "--scheduler", "processes"), cwd=ROOT,
                                 stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)

@@ -22,7 +22,7 @@ geometry:
   tows: "tows/*.stl"
   domain: {box: [[-1.4, -2.0, -0.5], [1.4, 2.0, 0.5]]}
 tows: {fiber_element_size: 0.4, perimeter_seeds: 16}
-matrix: {edge_length: 0.5, epsilon: 0.002}
+matrix: {edge_length: 0.8, epsilon: 0.005}
 """
 CHAIN = ("surface_depenetrate", "tow_profiles", "tow_mesh", "mesh_depenetrate", "touch")
 

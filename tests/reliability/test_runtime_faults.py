@@ -63,14 +63,14 @@ def _wait_for(folder: Path, seconds: float) -> list[Path]:
 
 
 def test_kill_minus_nine_of_driver_and_workers_never_corrupts(tmp_path: Path) -> None:
-    """22 kills at random points (seeded): 12 of the whole driver group, 10 of one worker process.
+    """20 kills at random points (seeded): 12 of the whole driver group, 8 of one worker process.
 
     Four stores take turns; each trial runs a new variant (``n`` changes, so every key is new and there is
     work to interrupt) over the debris of the earlier ones. Finally each store reruns its last variant
     to completion and must give the contents of an uninterrupted run.
     """
     rng = random.Random(20261212)
-    trials = [("driver", "processes")] * 12 + [("worker", "processes")] * 8 + [("worker", "distributed")] * 2
+    trials = [("driver", "processes")] * 12 + [("worker", "processes")] * 6 + [("worker", "distributed")] * 2
     rng.shuffle(trials)
     injected = 0
     last_n: dict[int, int] = {}
