@@ -21,7 +21,7 @@ def print_report(report: Mapping[str, Any], folder: str = "") -> None:
     vf = report["volume_fractions"]
     stderr.print(
         f"fiber volume fraction [bold]{100 * vf['fiber']:.2f} %[/bold] "
-        f"(tows {100 * vf['tow']:.2f} % of the volume x {vf['tow_fiber_volume_fraction']:.3g} fiber in the tows)"
+        f"(tow volume fraction {100 * vf['tow']:.2f} % x {vf['tow_fiber_volume_fraction']:.3g})"
     )
     warnings = report["warnings"]
     if warnings:
