@@ -97,7 +97,8 @@ def _tows(inputs: ReportInputs, quality: dict[str, np.ndarray]) -> list[dict[str
                 **{k: jsonable(mq[k]) for k in ("aspect_ratio_max", "scaled_jacobian_mean", "skin_distance_max",
                                                 "axis1_tangent_angle_max_deg", "not_compdam_compatible") if k in mq},
             },
-            "warnings": [str(w) for w in (mesh_report.get("depenetration") or {}).get("warnings", [])],
+            "warnings": [str(w) for r in (inputs.moved_surface_reports.get(name, {}), mesh_report)
+                         for w in (r.get("depenetration") or {}).get("warnings", [])],
         })
     return rows
 

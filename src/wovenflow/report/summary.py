@@ -63,6 +63,9 @@ def report_warnings(report: Mapping[str, Any], failures: Sequence[Mapping[str, A
         if sj["below_threshold"]:
             out.append({"kind": "low_quality", "tow": tow["name"],
                         "message": f"{sj['below_threshold']} hexahedra with scaled Jacobian < {sj['threshold']} (min {sj['min']:.3g})"})
+        if tow["quality"].get("not_compdam_compatible"):
+            out.append({"kind": "low_quality", "tow": tow["name"],
+                        "message": f"{tow['quality']['not_compdam_compatible']} elements CompDam cannot use (C3D6 wedges)"})
         for w in tow["warnings"]:
             out.append({"kind": "stage", "tow": tow["name"], "message": w})
     mr = report["matrix"]["mean_ratio"]

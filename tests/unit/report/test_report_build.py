@@ -105,3 +105,21 @@ def test_chunked_measures_equal_the_whole_array(inputs, record, monkeypatch):
     assert chunked["tows"] == whole["tows"] and chunked["matrix"] == whole["matrix"]
     q = build.element_quality(inputs.model)
     assert len(q["hex"]) == len(inputs.model.hexahedra) and len(q["tet"]) == len(inputs.model.tets)
+
+
+def test_wedge_tows_are_counted_and_measured(record, grid):
+    from synthetic_case import box_case, default_params
+
+    from wovenflow.assembly import assemble
+    from wovenflow.report import ReportInputs
+
+    shape, h, cubes = grid
+    tows, touches, matrix, domain = box_case(shape, h, (("tow_a", (1, 3), (1, 3), (1, 0, 0)),), wedges=True)
+    model = assemble(tows, touches, matrix, domain, default_params())
+    report = build_report(ReportInputs(model=model, mesh_reports={"tow_a": {"quality": {"not_compdam_compatible": len(tows[0].wedges)}}}), record)
+    tow = report["tows"][0]
+    assert tow["elements"]["C3D6"] == 2 * cubes and tow["elements"]["C3D8R"] == 0  # two wedges per cube
+    assert tow["volume_out"] == pytest.approx(cubes * h**3, rel=1e-12)
+    assert {"item": "warp tows (1)", "type": "C3D6", "count": 2 * cubes} in report["table"]
+    assert any(w["kind"] == "low_quality" and "CompDam" in w["message"] for w in report["warnings"])
+    jsonschema.validate(report | {"pictures": {"files": [], "seconds": {}}, "source": {}, "seconds": 0.0}, SCHEMA)
