@@ -15,7 +15,7 @@ import numpy as np
 from wovenflow.data.elements import tet_volumes
 from wovenflow.data.model import AssembledModel
 from wovenflow.data.payload import jsonable
-from wovenflow.export.measures import hex_quality, hex_volumes, tet_mean_ratio, wedge_volumes
+from wovenflow.export.measures import tet_mean_ratio, wedge_volumes
 from wovenflow.report.inputs import ReportInputs
 from wovenflow.report.summary import paper_table, report_warnings
 
@@ -42,9 +42,44 @@ def _chunked(measure: Any, points: np.ndarray, conn: np.ndarray) -> np.ndarray:
     return np.concatenate([measure(points, conn[i : i + CHUNK]) for i in range(0, len(conn), CHUNK)]).astype(float)
 
 
+#: Corner frames of the hexahedron (corner, then its neighbours along the local axes, right-handed).
+_FRAMES = np.array([[0, 1, 3, 4], [1, 2, 0, 5], [2, 3, 1, 6], [3, 0, 2, 7], [4, 7, 5, 0], [5, 4, 6, 1], [6, 5, 7, 2], [7, 6, 4, 3]])
+#: The six tetrahedra (0, i, j, 6) of a hexahedron around its 0-6 diagonal (as the exporter splits it).
+_DIAGONAL_PAIRS = np.array([[1, 2], [2, 3], [3, 7], [7, 4], [4, 5], [5, 1]])
+
+
+def hex_measures(points: np.ndarray, hexahedra: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(min corner scaled Jacobian (h,), volume (h,))`` of hexahedra in one pass over their corners.
+
+    Same definitions as :func:`wovenflow.export.measures.hex_quality` and ``hex_volumes`` (six tetrahedra
+    around the 0-6 diagonal), with triple products instead of 3x3 determinants.
+    """
+    p = points[hexahedra]  # (h, 8, 3)
+    edges = p[:, _FRAMES[:, 1:]] - p[:, _FRAMES[:, :1]]  # (h, 8, 3, 3)
+    edges /= np.maximum(np.linalg.norm(edges, axis=-1, keepdims=True), np.finfo(float).tiny)
+    det = np.einsum("hci,hci->hc", edges[:, :, 0], np.cross(edges[:, :, 1], edges[:, :, 2]))
+    rel = p - p[:, :1]
+    area = np.cross(rel[:, _DIAGONAL_PAIRS[:, 0]], rel[:, _DIAGONAL_PAIRS[:, 1]]).sum(axis=1)
+    return det.min(axis=1), np.einsum("hi,hi->h", area, rel[:, 6]) / 6.0
+
+
 def element_quality(model: AssembledModel) -> dict[str, np.ndarray]:
-    """Per-element quality: ``hex`` (h,) minimum corner scaled Jacobian, ``tet`` (t,) mean ratio in [0, 1]."""
-    return {"hex": _chunked(hex_quality, model.nodes, model.hexahedra), "tet": _chunked(tet_mean_ratio, model.nodes, model.tets)}
+    """Per-element measures, computed in chunks.
+
+    ``hex`` (h,) minimum corner scaled Jacobian, ``hex_volume`` (h,) volume, ``tet`` (t,) mean ratio in
+    [0, 1] (negative for inverted tets).
+    """
+    hexes = model.hexahedra
+    jac, vol = [], []
+    for i in range(0, len(hexes), CHUNK):
+        j, v = hex_measures(model.nodes, hexes[i : i + CHUNK])
+        jac.append(j)
+        vol.append(v)
+    return {
+        "hex": np.concatenate(jac) if jac else np.zeros(0),
+        "hex_volume": np.concatenate(vol) if vol else np.zeros(0),
+        "tet": _chunked(tet_mean_ratio, model.nodes, model.tets),
+    }
 
 
 def _stats(values: np.ndarray, low: float) -> dict[str, Any]:
@@ -66,7 +101,7 @@ def _tows(inputs: ReportInputs, quality: dict[str, np.ndarray]) -> list[dict[str
     wedge_count = np.bincount(model.wedge_tow, minlength=n)
     coh8 = np.bincount(model.coh8_tow, minlength=n)
     coh6 = np.bincount(model.coh6_tow, minlength=n)
-    vol_out = np.bincount(model.hex_tow, weights=_chunked(hex_volumes, model.nodes, model.hexahedra), minlength=n)
+    vol_out = np.bincount(model.hex_tow, weights=quality["hex_volume"], minlength=n)
     vol_out = vol_out + np.bincount(model.wedge_tow, weights=_chunked(wedge_volumes, model.nodes, model.wedges), minlength=n)
     rows = []
     for t, (name, role) in enumerate(zip(model.tow_names, model.tow_roles, strict=True)):

@@ -123,3 +123,17 @@ def test_wedge_tows_are_counted_and_measured(record, grid):
     assert {"item": "warp tows (1)", "type": "C3D6", "count": 2 * cubes} in report["table"]
     assert any(w["kind"] == "low_quality" and "CompDam" in w["message"] for w in report["warnings"])
     jsonschema.validate(report | {"pictures": {"files": [], "seconds": {}}, "source": {}, "seconds": 0.0}, SCHEMA)
+
+
+def test_hex_measures_agree_with_the_exporter_on_distorted_hexahedra():
+    from wovenflow.export.measures import hex_quality, hex_volumes
+    from wovenflow.report.build import hex_measures
+
+    rng = np.random.default_rng(3)
+    cube = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], dtype=float)
+    points = (cube[None] * rng.uniform(0.2, 3.0, (500, 1, 3)) + rng.normal(0, 0.25, (500, 8, 3))).reshape(-1, 3)
+    hexes = np.arange(len(points)).reshape(-1, 8)
+    jac, vol = hex_measures(points, hexes)
+    np.testing.assert_allclose(jac, hex_quality(points, hexes), atol=1e-12)
+    np.testing.assert_allclose(vol, hex_volumes(points, hexes), rtol=1e-10, atol=1e-12)
+    assert (jac < 0).any() and (jac > 0.5).any()  # the sample holds inverted and good elements
