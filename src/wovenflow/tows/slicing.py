@@ -96,6 +96,8 @@ class Loop:
 class Slicer:
     """Cached edge topology of one closed triangle surface, for repeated plane sections.
 
+    Holds a scratch buffer: one instance must not be used by several threads at once.
+
     Parameters
     ----------
     vertices : (n, 3) float
@@ -111,6 +113,7 @@ class Slicer:
         keys = np.sort(directed.reshape(-1, 2), axis=1)
         self.edges, inverse = np.unique(keys, axis=0, return_inverse=True)
         self.face_edges = inverse.reshape(-1, 3)  # (m, 3) undirected edge id of each directed edge
+        self._lookup = np.zeros(len(self.edges), dtype=np.int64)  # scratch: edge id -> compact id
         tri = self.vertices[self.faces]
         fn = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
         self.face_normals = fn / np.maximum(np.linalg.norm(fn, axis=1, keepdims=True), 1e-300)  # (m, 3) unit
@@ -143,10 +146,16 @@ class Slicer:
         e_down = self.face_edges[crossed, np.argmax(down, axis=1)]
         # section segment inside a face runs from its "up" crossing to its "down" crossing (or the reverse):
         # the direction only has to be the same for every face, the final orientation is fixed below
-        ids, compact = np.unique(np.concatenate([e_up, e_down]), return_inverse=True)
+        # compact ids of the crossed edges, ascending (like np.unique, without its sort of a small array)
+        both = np.concatenate([e_up, e_down])
+        present = np.zeros(len(self.edges), dtype=bool)
+        present[both] = True
+        ids = np.flatnonzero(present)
+        k = len(ids)
+        self._lookup[ids] = np.arange(k)
+        compact = self._lookup[both]
         src = compact[: len(crossed)]
         dst = compact[len(crossed) :]
-        k = len(ids)
         succ = np.full(k, -1, dtype=np.int64)
         succ[src] = dst
         indeg = np.bincount(dst, minlength=k)
