@@ -25,8 +25,8 @@ from typing import Any
 import numpy as np
 
 from wovenflow.contact.crossing import crossing_edges
+from wovenflow.contact.inside import signed_distance_and_nearest
 from wovenflow.contact.skin import Skin
-from wovenflow.engines.winding import point_mesh_distances, winding_numbers
 
 __all__ = ["PairResult", "boxes_overlap", "pair_displacements", "signed_distances"]
 
@@ -51,16 +51,17 @@ def boxes_overlap(a: np.ndarray, b: np.ndarray, grow: float) -> bool:
 def signed_distances(
     points: np.ndarray, vertices: np.ndarray, triangles: np.ndarray, nearest: bool = False
 ) -> Any:
-    """(k,) signed distance of points to a closed outward skin: negative inside (winding > 1/2).
+    """(k,) signed distance of points to a closed outward skin: negative inside.
+
+    Inside is decided by the nearest triangle's normal where the nearest point is inside a triangle,
+    else by the winding number (> 1/2); see :mod:`wovenflow.contact.inside`.
 
     With ``nearest=True`` returns ``(signed distance, nearest triangle (k,) int64)``.
     """
     if len(points) == 0:
         empty = np.zeros(0)
         return (empty, np.zeros(0, dtype=np.int64)) if nearest else empty
-    distance, triangle, _ = point_mesh_distances(vertices, triangles, points)
-    inside = winding_numbers(vertices, triangles, points) > 0.5
-    sd = np.where(inside, -distance, distance)
+    sd, triangle = signed_distance_and_nearest(points, vertices, triangles)
     return (sd, triangle) if nearest else sd
 
 

@@ -9,6 +9,7 @@ import numpy as np
 
 from wovenflow.contact.checks import closed_skin
 from wovenflow.contact.depenetrate import ordered_neighbours
+from wovenflow.contact.inside import inside_from_nearest
 from wovenflow.contact.params import read_params
 from wovenflow.data.contact import TowTouch
 from wovenflow.data.towmesh import TowMesh
@@ -78,12 +79,17 @@ def detect_touch(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mapping[s
         local = skin_ids[np.all((mesh.nodes[skin_ids] >= box_lo) & (mesh.nodes[skin_ids] <= box_hi), axis=1)]
         if len(local) == 0:
             continue
-        distance[local], _, _ = point_mesh_distances(points, triangles, mesh.nodes[local])
+        distance[local], nearest, closest = point_mesh_distances(points, triangles, mesh.nodes[local])
         near = np.zeros(len(mesh.nodes), dtype=bool)
         near[local] = distance[local] <= dc
-        far = local[~near[local]]  # only these need the inside test (nodes inside the neighbour are near)
+        # only the nodes beyond dc need the inside test (nodes inside the neighbour are near)
+        far = np.flatnonzero(~near[local])
         if len(far):
-            near[far] = winding_numbers(points, triangles, mesh.nodes[far]) > 0.5
+            state = inside_from_nearest(mesh.nodes[local[far]], points, triangles, nearest[far], closest[far])
+            unsure = np.flatnonzero(state < 0)
+            if len(unsure):
+                state[unsure] = winding_numbers(points, triangles, mesh.nodes[local[far[unsure]]]) > 0.5
+            near[local[far]] = state == 1
         face_near = np.where(valid, near[np.where(valid, faces, 0)], False).sum(axis=1)
         touching = face_near >= 3
         if not touching.any():
