@@ -70,7 +70,8 @@ def profiles_picture(profiles: TowProfiles, mesh: TowMesh) -> bytes:
     ax = fig.add_axes((0.0, 0.14, 0.58, 0.76))
     loops = [profiles.loop(i) for i in range(len(profiles.centroids))]
     size = max((float(np.ptp(lp, axis=0).max()) for lp in loops if len(lp)), default=1.0)
-    for lp in loops:
+    shown = max(1, int(np.ceil(len(loops) / 24)))  # at most ~24 profiles drawn
+    for lp in loops[::shown]:
         q = camera.project(np.vstack([lp, lp[:1]]))
         ax.plot(q[:, 0], q[:, 1], color=(0.45, 0.45, 0.45), linewidth=0.6)
     c = camera.project(profiles.centroids)
@@ -78,10 +79,10 @@ def profiles_picture(profiles: TowProfiles, mesh: TowMesh) -> bytes:
     seeds = mesh.profile_seeds
     quadrant = _quadrants(seeds.shape[1])
     for k in range(4):
-        s = camera.project(seeds[:, quadrant == k].reshape(-1, 3))
+        s = camera.project(seeds[::shown, quadrant == k].reshape(-1, 3))
         ax.scatter(s[:, 0], s[:, 1], s=3, color=_QUADRANT_COLORS[k], label=f"seeds, quadrant {k + 1}", zorder=3)
     step = max(1, len(mesh.profile_centroids) // 8)
-    length = 0.25 * size
+    length = max(0.25 * size, 0.04 * float(np.ptp(mesh.profile_centroids, axis=0).max(initial=0.0)))
     for i in range(0, len(mesh.profile_centroids), step):
         origin = camera.project(mesh.profile_centroids[i][None])[0]
         for a in range(3):

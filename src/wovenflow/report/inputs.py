@@ -68,7 +68,8 @@ def pick_tows(names: tuple[str, ...], roles: tuple[str, ...], touch_reports: Map
     """Which tows the pictures show: ``(profile tow, touch tow)``.
 
     The touch picture shows the first binder (the paper's figure 10), or the tow with the largest touching
-    area when there is no binder; the profile picture shows the first warp tow (else the first tow).
+    area when there is no binder; the profile picture shows the first binder too (its frames turn with the
+    path), else the first warp tow, else the first tow.
     """
     if not names:
         raise ValueError("a model without tows has nothing to draw")
@@ -78,4 +79,4 @@ def pick_tows(names: tuple[str, ...], roles: tuple[str, ...], touch_reports: Map
     else:
         touch = max(names, key=lambda n: (touch_area(touch_reports.get(n, {})), -names.index(n)))
     warps = [n for n, r in zip(names, roles, strict=True) if r == "warp"]
-    return (warps[0] if warps else names[0]), touch
+    return (binders or warps or list(names))[0], touch

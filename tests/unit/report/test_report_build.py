@@ -89,7 +89,7 @@ def test_no_pictures_still_gives_json_and_html(inputs, record):
 def test_pick_tows_prefers_a_binder_else_the_most_touching_tow():
     names, roles = ("w0", "f0", "f1", "b0"), ("warp", "weft", "weft", "binder")
     area = {"w0": {"touch": {"partners": {"f0": {"area": 1.0}}}}, "f1": {"touch": {"partners": {"w0": {"area": 2.0}, "b0": {"area": 3.0}}}}}
-    assert pick_tows(names, roles, area) == ("w0", "b0")
+    assert pick_tows(names, roles, area) == ("b0", "b0")
     assert pick_tows(names[:3], roles[:3], area) == ("w0", "f1")
     assert pick_tows(("f0", "f1"), ("weft", "weft"), {}) == ("f0", "f0")
     with pytest.raises(ValueError):
