@@ -130,13 +130,16 @@ def test_concurrent_runs_commit_each_artifact_once(reference, tmp_path: Path, ru
 
 
 @pytest.mark.parametrize(("scheduler", "mode"), [
-    ("processes", "sleep"), ("processes", "block"), ("distributed", "sleep"), ("distributed", "block"), ("threads", "sleep"),
+    ("processes", "sleep"), ("processes", "block"), ("processes", "spin"), ("distributed", "sleep"), ("distributed", "block"),
+    ("distributed", "spin"),
+    ("threads", "sleep"),
 ])
 def test_task_timeout_fails_clearly_instead_of_hanging(tmp_path: Path, scheduler: str, mode: str) -> None:
     """A node stuck for 60 s with task_timeout = 1.5 s: the run fails with TaskTimeout naming it, fast.
 
-    ``sleep`` is interruptible Python work; ``block`` is one long call, like an engine stuck in C, that
-    only killing the worker process stops.
+    ``sleep`` is interruptible Python work; ``block`` one long sleep (a signal stops it, an asynchronous
+    exception does not: under distributed the worker kills itself); ``spin`` C-level work nothing but
+    killing the worker process stops (processes: the pool breaks, the run reports the recorded timeout).
     """
     extra = json.dumps({"c1.1": {mode: 60.0}})
     start = time.monotonic()

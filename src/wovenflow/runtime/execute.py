@@ -8,10 +8,12 @@ Task timeout (``options["task_timeout"]``, seconds). A watchdog thread starts wi
 deadline passes it records the timeout in the store (a failure event and a marker for the node), then
 interrupts the task: ``SIGALRM`` when the task runs on the main thread (``processes`` workers), an
 asynchronous :class:`TaskTimeout` raised in the task's thread otherwise (``distributed`` and ``threads``
-workers). Code stuck inside a C extension (an engine) never sees either; if the task has not stopped
-after a grace period, a *worker* process kills itself (``SIGKILL``) and the scheduler's retry of the
-node finds the marker and fails at once with the same :class:`TaskTimeout`. The client process
-(``sync``/``threads`` schedulers) is never killed.
+workers). Code stuck inside a C extension (an engine) sees neither, and may hold the GIL so that no
+thread of the process runs; so in *worker* processes a separate reaper process
+(:mod:`wovenflow.runtime.reaper`) also holds the deadline plus a grace period: when it passes it records
+the timeout and kills the worker (``SIGKILL``), and the scheduler's retry of the node finds the marker
+and fails at once with the same :class:`TaskTimeout`. The client process (``sync``/``threads``
+schedulers) is never killed.
 """
 
 from __future__ import annotations
@@ -25,12 +27,14 @@ import tempfile
 import threading
 import time
 import traceback
+import uuid
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
 
 from wovenflow.data.payload import decode, encode
 from wovenflow.errors import WovenflowError
+from wovenflow.runtime import reaper
 from wovenflow.runtime.store import ArtifactStore
 
 __all__ = ["FAILED", "TaskTimeout", "WorkerLost", "client_identity", "execute_node", "resolve"]
@@ -75,9 +79,13 @@ def _grace(seconds: float) -> float:
 class _Watchdog:
     """Deadline of one task (see the module docstring); ``fired`` tells whether it expired."""
 
-    def __init__(self, seconds: float, message: str, on_expire: Callable[[], None], may_kill: bool) -> None:
+    def __init__(self, seconds: float, message: str, on_expire: Callable[[], None], may_kill: bool,
+                 hard: tuple[str, dict[str, str]] | None = None) -> None:
         self.seconds, self.message = float(seconds), message
         self.on_expire, self.may_kill = on_expire, may_kill
+        self._hard = hard  # (marker, files) the reaper writes before it kills the worker
+        self._token = uuid.uuid4().hex
+        self._armed = False
         self.fired = False
         self._done = threading.Event()
         self._lock = threading.Lock()
@@ -89,12 +97,17 @@ class _Watchdog:
     def __enter__(self) -> _Watchdog:
         if self._main:
             self._previous = signal.signal(signal.SIGALRM, self._on_alarm)
+        if self.may_kill:  # the hard deadline, enforced from outside the GIL
+            marker, files = self._hard or (None, {})
+            self._armed = reaper.arm(self._token, self.seconds + _grace(self.seconds), marker, files)
         self._timer.start()
         return self
 
     def __exit__(self, *exc: object) -> None:
         with self._lock:
             self._done.set()
+        if self._armed:
+            reaper.disarm(self._token)
         if self._main:
             signal.signal(signal.SIGALRM, signal.SIG_DFL if self._previous is None else self._previous)
 
@@ -116,16 +129,17 @@ class _Watchdog:
                     signal.pthread_kill(self._thread_id, signal.SIGALRM)
                 else:
                     ctypes.pythonapi.PyThreadState_SetAsyncExc(ctypes.c_ulong(self._thread_id), ctypes.py_object(TaskTimeout))
-        if not self._done.wait(_grace(self.seconds)) and self.may_kill:
-            os.kill(os.getpid(), signal.SIGKILL)  # stuck in C: only a disposable worker process gets here
+        if not self._done.wait(_grace(self.seconds)) and self.may_kill and not self._armed:
+            os.kill(os.getpid(), signal.SIGKILL)  # no reaper: the fallback, when this thread gets the GIL
 
 
 @contextmanager
-def _deadline(seconds: float | None, message: str, on_expire: Callable[[], None], may_kill: bool) -> Iterator[_Watchdog | None]:
+def _deadline(seconds: float | None, message: str, on_expire: Callable[[], None], may_kill: bool,
+              hard: tuple[str, dict[str, str]] | None = None) -> Iterator[_Watchdog | None]:
     if not seconds:
         yield None
         return
-    with _Watchdog(seconds, message, on_expire, may_kill) as dog:
+    with _Watchdog(seconds, message, on_expire, may_kill, hard) as dog:
         yield dog
 
 
@@ -165,9 +179,15 @@ def execute_node(
         store.set_marker(run_id, f"timeout-{key}", message)
         _record_failure(store, run_id, base, TaskTimeout(message), time.perf_counter() - start, "")
 
+    may_kill = bool(timeout) and options.get("client") != client_identity()
+    hard = None
+    if may_kill:
+        event = {**base, "event": "failed", "why": message, "seconds": float(timeout or 0) + _grace(float(timeout or 0)),
+                 "error_type": "TaskTimeout", "traceback": "killed by the reaper: stuck in an engine (C code)"}
+        hard = store.marker_files(run_id, f"timeout-{key}", message, event)
     dog: _Watchdog | None = None
     try:
-        with _deadline(timeout, message, on_expire, options.get("client") != client_identity()) as dog:
+        with _deadline(timeout, message, on_expire, may_kill, hard) as dog:
             func = resolve(node["func"])  # first: importing the stage registers its container types
             inputs = {
                 name: [decode(*store.read(s, k)) for s, k in entries] for name, entries in node["inputs"].items()

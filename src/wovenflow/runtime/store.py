@@ -380,6 +380,19 @@ class ArtifactStore:
         """Leave a small note for the other tasks of a live run (e.g. ``timeout-<key>``); removed by ``close_run``."""
         self._write_small(self._join("runs", f"{run_id}.events", f"{name}.flag"), text.encode())
 
+    def marker_files(self, run_id: str, name: str, text: str, event: Mapping[str, Any]) -> tuple[str, dict[str, str]] | None:
+        """The marker path and the files (path -> text) of a marker and an event, for another process.
+
+        What :meth:`set_marker` and :meth:`record_event` would write, for a helper process to write later
+        without this library (local stores only; None for object stores).
+        """
+        if not self._local:
+            return None
+        folder = self._join("runs", f"{run_id}.events")
+        marker = os.path.join(folder, f"{name}.flag")
+        payload = json.dumps({"time": _now(), **event}, sort_keys=True)
+        return marker, {marker: text, os.path.join(folder, f"{_now().replace(':', '')}-{uuid.uuid4().hex[:8]}.json"): payload}
+
     def marker(self, run_id: str, name: str) -> str | None:
         """The text of a marker set by :meth:`set_marker`, or None."""
         try:

@@ -5,7 +5,8 @@ plus the sum of its upstream point sets, returned as a :class:`PointSet`. Option
 the runtime under faults:
 
 - ``sleep``: seconds of interruptible Python-level work (short sleeps in a loop);
-- ``block``: seconds of one uninterruptible call (a single ``time.sleep``, like an engine in C code);
+- ``block``: seconds of one blocking call (a single ``time.sleep``: only signals interrupt it);
+- ``spin``: about that many seconds of C-level work that not even signals interrupt (like an engine);
 - ``fail``: raise :class:`~wovenflow.errors.GeometryError`;
 - ``pid_dir`` (or the environment variable ``WOVENFLOW_TOY_PID_DIR``, which keeps keys unchanged): write
   ``<pid_dir>/<label>.<pid>.pid`` at start (tests find and kill the worker).
@@ -55,6 +56,8 @@ def run_points(inputs: Mapping[str, list[Any]], params: Mapping[str, Any], conte
             time.sleep(0.005)
     if params.get("block"):
         time.sleep(float(params["block"]))
+    if params.get("spin"):
+        sum(range(int(float(params["spin"]) * 3e7)))  # one C call: no bytecode boundary, no signal handling
     if params.get("fail"):
         raise GeometryError("asked to fail", tow=context.get("tow"))
     n = int(params["n"])
