@@ -424,7 +424,7 @@ def write_report(
     recomputes nothing. The export node's ``export.report`` / ``export.pictures`` switches are honoured.
     Returns the paths written.
     """
-    from wovenflow.report import gather_inputs, report_files, report_switches
+    from wovenflow.report import gather_inputs, refresh_report, report_files, report_switches
 
     where = {label: (str(v[0]), str(v[1])) for label, v in located.items()}
 
@@ -434,12 +434,18 @@ def write_report(
     switches = report_switches(where, params)
     if not switches["report"] or "assembly" not in where:
         return []
-    inputs, skins = gather_inputs(where, lambda label: decode(*store.read(*where[label])), params, list(record.get("failures") or []))
     source = {"store": store.root, "run_id": record.get("run_id", ""), "artifacts": {k: list(v) for k, v in sorted(where.items())}}
-    _report, files = report_files(inputs, record, skins, pictures=switches["pictures"], source=source)
     folder = Path(out_dir)
-    folder.mkdir(parents=True, exist_ok=True)
+    reused = _reusable_report(folder, source, switches["pictures"]) if not record.get("failures") else None
     written = []
+    if reused is not None:  # same artifacts as the report already there: keep its figures and pictures
+        previous, pictures = reused
+        _report, files = refresh_report(previous, record, pictures)
+        written += [str(folder / name) for name in pictures]
+    else:
+        inputs, skins = gather_inputs(where, lambda label: decode(*store.read(*where[label])), params, list(record.get("failures") or []))
+        _report, files = report_files(inputs, record, skins, pictures=switches["pictures"], source=source)
+    folder.mkdir(parents=True, exist_ok=True)
     for name, data in files.items():
         path = folder / name
         staging = path.with_name(path.name + f".{uuid.uuid4().hex[:6]}.part")
@@ -447,6 +453,22 @@ def write_report(
         os.replace(staging, path)
         written.append(str(path))
     return written
+
+
+def _reusable_report(
+    folder: Path, source: Mapping[str, Any], pictures: bool
+) -> tuple[dict[str, Any], dict[str, bytes]] | None:
+    """The report in ``folder`` and its PNGs when it was built from exactly the artifacts of ``source``."""
+    try:
+        previous = json.loads((folder / "report.json").read_text(encoding="utf-8"))
+        if previous.get("source", {}).get("artifacts") != source["artifacts"]:
+            return None
+        names = list(previous.get("pictures", {}).get("files", []))
+        if pictures and not names:
+            return None
+        return previous, {name: (folder / name).read_bytes() for name in names} if pictures else {}
+    except (OSError, ValueError, AttributeError):
+        return None
 
 
 def report(out_dir: str | os.PathLike[str], *, store: str | os.PathLike[str] | None = None) -> dict[str, Any]:

@@ -9,7 +9,7 @@ package never touches the store.
 
 from wovenflow.report.build import build_report, element_quality
 from wovenflow.report.figures import tow_skin
-from wovenflow.report.files import PICTURES, report_files
+from wovenflow.report.files import PICTURES, refresh_report, report_files
 from wovenflow.report.gather import gather_inputs, locate_artifacts, report_switches
 from wovenflow.report.html import report_html
 from wovenflow.report.inputs import ReportInputs, pick_tows
@@ -24,6 +24,7 @@ __all__ = [
     "locate_artifacts",
     "paper_table",
     "pick_tows",
+    "refresh_report",
     "report_files",
     "report_html",
     "report_switches",

@@ -177,7 +177,8 @@ def _totals(model: AssembledModel) -> dict[str, Any]:
             "dof": 3 * len(model.nodes), "ties": len(model.tie_tow)}
 
 
-def _run(record: Mapping[str, Any]) -> dict[str, Any]:
+def run_section(record: Mapping[str, Any]) -> dict[str, Any]:
+    """The part of the report that comes from the run record (status, timings and cache hits per stage)."""
     stages = {k: {c: jsonable(v.get(c, 0)) for c in ("computed", "cached", "failed", "skipped", "seconds")}
               for k, v in dict(record.get("stages") or {}).items()}
     return {
@@ -217,7 +218,7 @@ def build_report(inputs: ReportInputs, record: Mapping[str, Any], quality: Mappi
             "tow_volume": tow_volume, "matrix_volume": matrix["volume"], "tow": vt,
             "tow_fiber_volume_fraction": fiber_in_tows, "fiber": vt * fiber_in_tows,
         },
-        "run": _run(record),
+        "run": run_section(record),
     }
     report["table"] = paper_table(report)
     report["warnings"] = report_warnings(report, inputs.failures, VOLUME_CHANGE_LIMIT)

@@ -12,12 +12,12 @@ from typing import Any
 
 import numpy as np
 
-from wovenflow.report.build import LOW_HEX_JACOBIAN, LOW_TET_RATIO, build_report, element_quality
+from wovenflow.report.build import LOW_HEX_JACOBIAN, LOW_TET_RATIO, build_report, element_quality, run_section
 from wovenflow.report.figures import matrix_cut_picture, profiles_picture, quality_picture, touch_picture, tows_picture
 from wovenflow.report.html import report_html
 from wovenflow.report.inputs import ReportInputs
 
-__all__ = ["PICTURES", "report_files"]
+__all__ = ["PICTURES", "refresh_report", "report_files"]
 
 #: Picture file names, in display order.
 PICTURES = ("tows.png", "profiles.png", "touch.png", "matrix_cut.png", "quality.png")
@@ -93,4 +93,24 @@ def report_files(
     report["seconds"] = round(time.perf_counter() - start, 3)
     files["report.html"] = report_html(report, drawn).encode("utf-8")
     files["report.json"] = (json.dumps(report, indent=2, sort_keys=True, allow_nan=False) + "\n").encode("utf-8")
+    return report, files
+
+
+def refresh_report(
+    previous: Mapping[str, Any], record: Mapping[str, Any], pictures: Mapping[str, bytes]
+) -> tuple[dict[str, Any], dict[str, bytes]]:
+    """The report of a run that read exactly the artifacts ``previous`` was built from.
+
+    Everything but the run section (status, timings, cache hits) is a function of the artifacts, so it is
+    kept; ``pictures`` are the PNGs already drawn for them (embedded again in the HTML, not rewritten).
+    Returns ``(report, {"report.json": ..., "report.html": ...})``.
+    """
+    start = time.perf_counter()
+    report = dict(previous)
+    report["run"] = run_section(record)
+    report["seconds"] = round(time.perf_counter() - start, 3)
+    files = {
+        "report.html": report_html(report, pictures).encode("utf-8"),
+        "report.json": (json.dumps(report, indent=2, sort_keys=True, allow_nan=False) + "\n").encode("utf-8"),
+    }
     return report, files
