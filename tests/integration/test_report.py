@@ -136,3 +136,27 @@ def test_run_prints_the_summary_at_the_end(baseline: dict, session_store: Path, 
     for row in report["table"]:
         assert row["item"] in err
     assert str(tmp_path / "report.html") in err.replace("\n", "")
+
+
+def test_a_rerun_on_the_same_artifacts_keeps_the_pictures_and_updates_the_run(session_store: Path, tmp_path: Path) -> None:
+    import wovenflow
+
+    out = tmp_path / "out"
+    first = wovenflow.run(PLAIN, store=session_store, out=out, scheduler="sync", overrides=FAST)
+    stamps = {name: (out / name).stat().st_mtime_ns for name in PICTURES}
+    pictures = {name: (out / name).read_bytes() for name in PICTURES}
+    second = wovenflow.run(PLAIN, store=session_store, out=out, scheduler="sync", overrides=FAST)
+    assert sum(s["computed"] for s in second["stages"].values()) == 0
+    assert {name: (out / name).stat().st_mtime_ns for name in PICTURES} == stamps  # not redrawn
+    report = json.loads((out / "report.json").read_text())
+    jsonschema.validate(report, SCHEMA)
+    assert report["run"]["run_id"] == second["run_id"] != first["run_id"]
+    assert report["run"]["computed"] == 0 and report["run"]["cache_hits"] > 0
+    html = (out / "report.html").read_text()
+    import base64
+
+    assert all(base64.b64encode(data).decode() in html for data in pictures.values())
+    # a different model (other artifacts) is drawn again
+    third = wovenflow.run(PLAIN, store=session_store, out=out, scheduler="sync", overrides=[*FAST, "matrix.edge_length=0.6"])
+    assert third["status"] == "ok"
+    assert (out / "matrix_cut.png").stat().st_mtime_ns != stamps["matrix_cut.png"]
