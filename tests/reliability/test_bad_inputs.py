@@ -185,3 +185,36 @@ def test_fuzz_overrides_on_a_real_workflow(overrides: list[str]) -> None:
         validate_mapping(apply_overrides(raw, overrides))
     except InputError as exc:
         assert "\n" not in str(exc)
+
+
+_PARAM_VALUE = st.one_of(st.floats(-1e6, 1e6), st.just(float("nan")), st.just(float("inf")), st.integers(-5, 50),
+                         st.booleans(), st.text(max_size=6), st.none())
+
+
+@settings(max_examples=int(os.environ.get("WOVENFLOW_FUZZ_EXAMPLES", "60")), deadline=None,
+          suppress_health_check=[HealthCheck.too_slow])
+@given(kind=st.sampled_from(["plain_weave", "twill", "satin", "orthogonal_3d"]),
+       params=st.dictionaries(st.sampled_from(["warp_spacing", "weft_spacing", "warp_width", "weft_width", "warp_thickness",
+                                               "gap", "section", "over", "under", "harness", "warp_layers", "stacks",
+                                               "columns", "binder_width", "bend_radius", "points_per_spacing", "nope"]),
+                              _PARAM_VALUE, max_size=4),
+       moves=st.dictionaries(st.sampled_from(["warp_0", "weft_1", "binder_0", "nobody"]),
+                             st.lists(st.floats(-10, 10) | st.just(float("nan")), min_size=0, max_size=4), max_size=2),
+       box=st.none() | st.lists(st.lists(st.floats(-5, 5) | st.just(float("nan")), min_size=3, max_size=3),
+                                min_size=2, max_size=2))
+def test_fuzz_tow_sources_and_domain(kind: str, params: dict, moves: dict, box: list | None) -> None:
+    """Planning the tows and the domain of a generated fabric raises nothing but InputError."""
+    from wovenflow.geometry.sources import load_domain, plan_tow_sources
+
+    geometry = {"source": "generator", "tows": None, "domain": None if box is None else {"box": box}, "roles": {},
+                "major_axes": {}, "repair": True, "clip_to_domain": True, "file": None,
+                "generator": {"kind": kind, "preset": None, "params": params, "tessellate": [1, 1], "moves": moves,
+                              "resolution": 12, "path_points": 0}}
+    try:
+        sources = plan_tow_sources(geometry, _DIR, "mm")
+        domain = load_domain(geometry, _DIR)
+    except InputError as exc:
+        assert exc.field and exc.field.startswith("geometry.") and "\n" not in str(exc)
+        return
+    assert sources and len({s.name for s in sources}) == len(sources)
+    assert (domain.bounds[1] > domain.bounds[0]).all()

@@ -72,6 +72,8 @@ def generator_params(geometry: Mapping[str, Any]) -> tuple[str, dict[str, Any], 
         elif isinstance(want, int) and not isinstance(want, bool):
             if isinstance(value, bool) or not isinstance(value, int) or value < 0:
                 raise InputError(f"must be a non-negative integer, got {value!r}", field=field)
+            if value == 0 and key.startswith("points_per"):
+                raise InputError(f"must be a positive integer, got {value!r}", field=field)
         elif isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(value) or (
             value < 0 or (value == 0 and key not in {"gap", "surface_margin"})
         ):
@@ -110,6 +112,9 @@ def generator_specs(geometry: Mapping[str, Any]) -> list[dict[str, Any]]:
             specs = weave_specs(kind, params, tess, resolution, path_points)
     except ValueError as exc:
         raise InputError(str(exc), field=f"{_FIELD}.params") from exc
+    except ArithmeticError as exc:  # a degenerate combination the checks above do not catch
+        raise InputError(f"these parameters give a degenerate fabric ({type(exc).__name__}: {exc})",
+                         field=f"{_FIELD}.params") from exc
     by_name = {s["name"]: s for s in specs}
     for name, move in dict(gen.get("moves") or {}).items():
         field = f"{_FIELD}.moves.{name}"
