@@ -143,6 +143,14 @@ class MatrixConfig(_Frozen):
     remesh: bool = Field(True, description="Remesh the trimmed region")
     tet_tows: bool = Field(False, description="Also keep the tow regions as C3D10 tows")
     max_threads: PositiveInt = 1
+    stop_energy: float = Field(
+        10.0, gt=3.0, description="TetWild stops optimising when the worst tet's AMIPS energy is below this (3 = regular tet)"
+    )
+    max_its: PositiveInt = Field(80, description="Largest number of TetWild optimisation passes")
+    skin_simplify: float = Field(
+        0.0, ge=0.0, le=1.0,
+        description="Coarsen the tow skins given to TetWild within this fraction of the envelope, volume kept (0 = off)",
+    )
 
 
 class TowMaterial(_Frozen):

@@ -22,6 +22,7 @@ __all__ = [
     "manifold_volume",
     "overlap_volume",
     "pairwise_overlap_volumes",
+    "simplify_mesh",
 ]
 
 #: Name used in cache keys and reports.
@@ -141,3 +142,34 @@ def pairwise_overlap_volumes(
             verts, _ = _from_manifold(inter)
             boxes.append(np.stack([verts.min(axis=0), verts.max(axis=0)]))
     return volumes, boxes
+
+
+def simplify_mesh(
+    vertices: np.ndarray, faces: np.ndarray, tolerance: float, what: str = "mesh", max_edge: float = 0.0
+) -> tuple[np.ndarray, np.ndarray]:
+    """Collapse edges of a closed mesh while it stays within ``tolerance`` of the input (manifold3d).
+
+    Parameters
+    ----------
+    vertices : (n, 3) float64
+    faces : (m, 3) int64
+        Closed, outward triangle mesh.
+    tolerance : float
+        Largest deviation allowed (length unit); the result keeps the topology and stays closed.
+    what : str
+        Name for error messages.
+    max_edge : float
+        When > 0, split the edges of the result into pieces about this long (``refine_to_length``):
+        the new vertices lie on the simplified triangles.
+
+    Returns
+    -------
+    vertices : (p, 3) float64
+    faces : (q, 3) int64
+        Closed, outward.
+
+    """
+    manifold = _to_manifold(vertices, faces, what=what).simplify(float(tolerance))
+    if max_edge > 0:
+        manifold = manifold.refine_to_length(float(max_edge))
+    return _from_manifold(manifold)

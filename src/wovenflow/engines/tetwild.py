@@ -111,6 +111,8 @@ def tetrahedralize(
     simplify: bool = True,
     num_threads: int = 1,
     stop_energy: float = 10.0,
+    max_its: int = 80,
+    coarsen: bool = False,
     scratch_dir: Path | None = None,
 ) -> tuple[np.ndarray, np.ndarray]:
     """Tetrahedralize a triangle soup with fTetWild.
@@ -135,7 +137,12 @@ def tetrahedralize(
     num_threads : int
         Worker threads (0 = all cores). Measured: 2 threads gave no speed-up.
     stop_energy : float
-        AMIPS energy at which optimisation stops.
+        AMIPS energy at which optimisation stops (the worst tet's conformal energy, 3 for the
+        regular tet).
+    max_its : int
+        Largest number of optimisation passes (fTetWild's ``num_opt_iter``).
+    coarsen : bool
+        Let fTetWild coarsen the result as far as quality allows.
     scratch_dir : Path, optional
         Parent of the per-call temporary directory.
 
@@ -163,6 +170,8 @@ def tetrahedralize(
                 optimize=bool(optimize),
                 simplify=bool(simplify),
                 stop_energy=float(stop_energy),
+                num_opt_iter=int(max_its),
+                coarsen=bool(coarsen),
                 num_threads=int(num_threads),
                 quiet=True,
                 disable_filtering=not filtering,

@@ -21,14 +21,14 @@ from wovenflow.errors import InputError, MeshQualityError
 from wovenflow.matrix.faces import (
     BOX_SIDES,
     boundary_faces,
-    box_sides,
+    box_sides_by_position,
     face_geometry,
     face_owners_by_neighbour,
     face_owners_by_probe,
 )
 from wovenflow.matrix.quality import quality_report
 from wovenflow.matrix.routes import route_csg, route_embed, route_trim
-from wovenflow.matrix.skins import clip_to_domain, surface_area, surface_volume, tow_skin
+from wovenflow.matrix.skins import clip_to_domain, coarsen_skin, surface_area, surface_volume, tow_skin
 from wovenflow.matrix.snap import curve_cavity_midsides, face_midsides, snap_to_domain, snap_to_skins
 from wovenflow.matrix.tet10 import quadratic_tets, tet10_volumes
 
@@ -104,41 +104,45 @@ def matrix_mesh(
         raise InputError(f"tet_tows needs the embed route (box domain, engine wildmesh), not {route}", field="matrix.tet_tows")
     skins = [tow_skin(t) for t in tows]
     clipped = [clip_to_domain(s, domain, t.name) for s, t in zip(skins, tows, strict=True)]
+    envelope = float(params["epsilon"]) * float(np.linalg.norm(np.ptp(domain.bounds, axis=0)))
+    tolerance = float(params.get("skin_simplify", 0.0)) * envelope
+    coarse = [coarsen_skin(s, tolerance, domain, t.name) for s, t in zip(clipped, tows, strict=True)] if tolerance > 0 else clipped
     t_skins = perf_counter()
     if route == "embed":
-        points, tets, labels, route_report = route_embed(clipped, domain, params, scratch_dir)
+        points, tets, labels, route_report = route_embed(coarse, domain, params, scratch_dir)
     elif route == "trim":
         points, tets, labels, route_report = route_trim(skins, domain, params, scratch_dir)
     else:
-        points, tets, labels, route_report = route_csg(clipped, domain, params, scratch_dir)
+        points, tets, labels, route_report = route_csg(coarse, domain, params, scratch_dir)
     t_mesh = perf_counter()
 
     # owners of the matrix boundary faces
     if route == "embed":
         element, face, owner = face_owners_by_neighbour(tets, labels)
-        probe, _ = face_owners_by_probe(points, tets, element, face, clipped, domain)
+        probe, _ = face_owners_by_probe(points, tets, element, face, coarse, domain)
         disagree = int(np.count_nonzero(probe != owner))
         doubtful = 0
     else:
         matrix_ids = np.flatnonzero(labels == -1)
         element, face = boundary_faces(tets[matrix_ids])
         element = matrix_ids[element]
-        owner, confidence = face_owners_by_probe(points, tets, element, face, clipped, domain)
+        owner, confidence = face_owners_by_probe(points, tets, element, face, coarse, domain)
         disagree = 0
         doubtful = int(np.count_nonzero(confidence < 0.5))
-    _, normals, _ = face_geometry(points, tets, element, face)
+    centroids, normals, _ = face_geometry(points, tets, element, face)
     on_domain = owner == -1
-    side = box_sides(normals) if domain.is_box else np.zeros(len(owner), dtype=np.int64)
+    side = box_sides_by_position(centroids, normals, domain.box) if domain.is_box else np.zeros(len(owner), dtype=np.int64)
     keep_tets = np.ones(len(tets), dtype=bool) if params["tet_tows"] else labels == -1
     kept = np.flatnonzero(keep_tets)
     position = np.cumsum(keep_tets) - 1  # id of a kept tet within tets[kept]
     if params["tet_tows"]:  # the embed mesh fills the domain: its outer faces are the domain faces
         snap_e, snap_f = boundary_faces(tets[kept])
-        snap_side = box_sides(face_geometry(points, tets[kept], snap_e, snap_f)[1])
+        snap_c, snap_n, _ = face_geometry(points, tets[kept], snap_e, snap_f)
+        snap_side = box_sides_by_position(snap_c, snap_n, domain.box)
     else:
         snap_e, snap_f, snap_side = position[element[on_domain]], face[on_domain], side[on_domain]
     skin_report: dict[str, Any] = {}
-    limit = 2.0 * float(params["epsilon"]) * float(np.linalg.norm(np.ptp(domain.bounds, axis=0)))
+    limit = 2.0 * (envelope + tolerance)  # fTetWild's envelope around the coarse skins, plus their deviation
     if params.get("snap_cavities", False):
         cav = ~on_domain
         points, skin_report = snap_to_skins(points, tets[kept], position[element[cav]], face[cav], owner[cav], clipped, limit)
@@ -208,6 +212,9 @@ def matrix_mesh(
         "tow_volumes": dict(zip(names, tow_volumes, strict=True)),
         "domain_volume": domain_volume,
         "volume_balance": (matrix_volume + sum(tow_volumes) - domain_volume) / domain_volume,
+        "cavity_volume_error": (domain_volume - matrix_volume - sum(tow_volumes)) / max(sum(tow_volumes), 1e-300),
+        "skin_triangles": sum(len(s[1]) for s in clipped),
+        "coarse_skin_triangles": sum(len(s[1]) for s in coarse),
         "cavity_area": {n: float(areas[cavity_offsets[i] : cavity_offsets[i + 1]].sum()) for i, n in enumerate(names)},
         "clipped_skin_area": {n: surface_area(s) for n, s in zip(names, clipped, strict=True)},
         "owner_probe_disagreements": disagree,

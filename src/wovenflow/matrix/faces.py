@@ -19,6 +19,7 @@ __all__ = [
     "BOX_SIDES",
     "boundary_faces",
     "box_sides",
+    "box_sides_by_position",
     "face_geometry",
     "face_owners_by_neighbour",
     "face_owners_by_probe",
@@ -144,3 +145,30 @@ def box_sides(normals: np.ndarray) -> np.ndarray:
     axis = np.argmax(np.abs(normals), axis=1)
     sign = normals[np.arange(len(normals)), axis] > 0
     return (2 * axis + sign).astype(np.int64)
+
+
+def box_sides_by_position(centroids: np.ndarray, normals: np.ndarray, box: np.ndarray) -> np.ndarray:
+    """Box side index of boundary faces: the side plane nearest the face centroid.
+
+    More robust than :func:`box_sides` for fTetWild's near-degenerate boundary faces, whose normals
+    can point anywhere; the normal only breaks ties (a face at a box edge is as near both planes).
+
+    Parameters
+    ----------
+    centroids, normals : (b, 3) float64
+        Face centroids and unit outward normals.
+    box : (2, 3) float64
+        Lower and upper corners.
+
+    Returns
+    -------
+    (b,) int64
+        Row of :data:`BOX_SIDES`.
+
+    """
+    box = np.asarray(box, dtype=np.float64)
+    distance = np.abs(centroids[:, None, :] - box[None, :, :])  # (b, 2, 3): [lower/upper, axis]
+    distance = distance.transpose(0, 2, 1).reshape(-1, 6)  # column 2 * axis + upper
+    alignment = np.abs(normals)[:, [0, 0, 1, 1, 2, 2]]
+    scale = float(np.linalg.norm(box[1] - box[0]))
+    return np.argmin(distance - 1e-9 * scale * alignment, axis=1).astype(np.int64)

@@ -61,3 +61,15 @@ def test_csg_difference_volume(tmp_path):
     volumes = tet_volumes(points, tets)
     assert np.all(volumes > 0)
     assert volumes.sum() == pytest.approx(4.0 - 0.25, rel=2e-3)
+
+
+def test_fewer_optimisation_passes_still_fill_the_volume(tmp_path):
+    # a box with a box hole: the early stop (high stop energy, few passes) keeps a valid, filling mesh
+    outer = _box((2.0, 2.0, 1.0))
+    inner = _box((1.0, 0.5, 0.5))
+    vertices = np.concatenate([outer[0], inner[0]])
+    faces = np.concatenate([outer[1], inner[1] + len(outer[0])])
+    points, tets = tetrahedralize(vertices, faces, edge_length=0.25, epsilon=1e-3, stop_energy=50.0, max_its=2, scratch_dir=tmp_path)
+    volumes = tet_volumes(points, tets)
+    assert np.all(volumes > 0)
+    assert volumes.sum() == pytest.approx(4.0, rel=1e-3)  # filtering keeps the inner box (winding 2)
