@@ -104,7 +104,9 @@ def test_two_runs_at_once_both_finish_and_commit_each_artifact_once(reference, t
     assert _digests(store) == _digests(ref_store)
     computed = [sum(c["computed"] for c in r["stages"].values()) for r in records]
     assert sum(computed) == len(list(store.entries())), "every artifact is committed exactly once across the two runs"
-    assert all(r["lost_races"] >= 0 for r in records)
+    for r in records:  # every node counted once per run: computed, or cached (found, or a lost race)
+        assert sum(c["computed"] + c["cached"] for c in r["stages"].values()) == len(list(store.entries())), r["stages"]
+        assert r["lost_races"] <= sum(c["cached"] for c in r["stages"].values())
 
 
 def test_corrupt_chunk_and_deleted_file_are_reported_and_only_they_recompute(reference, tmp_path: Path) -> None:
