@@ -165,6 +165,11 @@ def test_timeout_under_keep_going_finishes_the_rest(reference, tmp_path: Path) -
     assert all(record["contents"][label] == reference[label] for label in done)
 
 
+def test_a_stage_bug_is_not_mistaken_for_a_dead_worker(tmp_path: Path) -> None:
+    with pytest.raises(RuntimeError, match="a bug in the toy stage"):
+        run_toy(tmp_path / "store", "processes", n=100, extra={"c1.0": {"bug": True}})
+
+
 def test_worker_killed_mid_task_is_retried_by_the_scheduler(reference, tmp_path: Path) -> None:
     pid_dir = tmp_path / "pids"
     pid_dir.mkdir()

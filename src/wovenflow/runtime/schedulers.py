@@ -94,9 +94,15 @@ def run_plan(plan: Plan, store: ArtifactStore, run_id: str, get: Any, options: M
         results = get(graph, keys)
     except WovenflowError:
         raise
-    except Exception as exc:  # a worker process died: BrokenProcessPool, KilledWorker ...
+    except Exception as exc:
+        if type(exc).__name__ not in _WORKER_DIED:
+            raise  # a stage's own exception (a bug): as it is, with its traceback
         raise _lost(store, run_id, exc) from exc
     return dict(zip(keys, results, strict=True))
+
+
+#: What the schedulers raise when a worker process died under a task (processes; distributed).
+_WORKER_DIED = {"BrokenProcessPool", "KilledWorker"}
 
 
 def _lost(store: ArtifactStore, run_id: str, exc: Exception) -> WovenflowError:

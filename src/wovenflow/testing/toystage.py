@@ -7,7 +7,7 @@ the runtime under faults:
 - ``sleep``: seconds of interruptible Python-level work (short sleeps in a loop);
 - ``block``: seconds of one blocking call (a single ``time.sleep``: only signals interrupt it);
 - ``spin``: about that many seconds of C-level work that not even signals interrupt (like an engine);
-- ``fail``: raise :class:`~wovenflow.errors.GeometryError`;
+- ``fail``: raise :class:`~wovenflow.errors.GeometryError`; ``bug``: raise ``RuntimeError`` (a stage bug);
 - ``pid_dir`` (or the environment variable ``WOVENFLOW_TOY_PID_DIR``, which keeps keys unchanged): write
   ``<pid_dir>/<label>.<pid>.pid`` at start (tests find and kill the worker).
 """
@@ -58,6 +58,8 @@ def run_points(inputs: Mapping[str, list[Any]], params: Mapping[str, Any], conte
         time.sleep(float(params["block"]))
     if params.get("spin"):
         sum(range(int(float(params["spin"]) * 3e7)))  # one C call: no bytecode boundary, no signal handling
+    if params.get("bug"):
+        raise RuntimeError("a bug in the toy stage")
     if params.get("fail"):
         raise GeometryError("asked to fail", tow=context.get("tow"))
     n = int(params["n"])
