@@ -155,6 +155,17 @@ def test_task_timeout_fails_clearly_instead_of_hanging(tmp_path: Path, scheduler
     _assert_sound(tmp_path / "store")
 
 
+def test_deadlines_of_finished_tasks_are_cancelled(reference, tmp_path: Path) -> None:
+    """Every task sleeps 0.6 s under a 1.5 s timeout (the reaper holds 2.5 s): the run takes longer than
+    that, so a deadline left armed would kill a worker mid-run."""
+    start = time.monotonic()
+    proc = subprocess.run(_toy_cmd(tmp_path / "store", "--scheduler", "processes", "--n", "20000", "--sleep", "0.6",
+                                   "--timeout", "1.5"), cwd=ROOT, capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 0, proc.stderr
+    assert time.monotonic() - start > 2.5 + 1.0
+    assert _record(proc.stdout)["contents"] == reference
+
+
 def test_timeout_under_keep_going_finishes_the_rest(reference, tmp_path: Path) -> None:
     record = run_toy(tmp_path / "store", "threads", keep_going=True, task_timeout=1.0, n=20000,
                      extra={"c1.1": {"sleep": 60.0}})

@@ -2,7 +2,11 @@
 
 The graph is a plain dask graph of ``Task``/``TaskRef`` (no ``delayed``), one task per node still to run;
 the dask key is the store key. pytetwild and manifold3d hold the GIL, so ``processes`` (one thread per
-worker) is the default and distributed clusters start one thread per worker process.
+worker) is the default and distributed clusters start one thread per worker process. ``processes`` keeps
+one pool for the whole run (all its waves). A worker process that dies under a task (killed, out of
+memory, an engine crash, or killed on its task deadline) fails the run with
+:class:`~wovenflow.runtime.execute.WorkerLost` naming the nodes that were running, or the recorded
+:class:`~wovenflow.runtime.execute.TaskTimeout`; under distributed the scheduler first retries the task.
 """
 
 from __future__ import annotations
