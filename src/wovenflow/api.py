@@ -218,11 +218,39 @@ def _record(run: _Run, wall: float, outputs: list[str], out_dir: Path, status: s
     }
 
 
+#: In an output folder: which export artifact its files came from, with their sizes and mtimes.
+_EXPORT_MARKER = ".wovenflow-export.json"
+
+
+def _stamps(out_dir: Path, names: Iterable[str]) -> dict[str, list[int]] | None:
+    stamps = {}
+    for name in names:
+        try:
+            stat = (out_dir / name).stat()
+        except OSError:
+            return None
+        stamps[name] = [stat.st_size, stat.st_mtime_ns]
+    return stamps
+
+
 def _write_outputs(store: ArtifactStore, export_key: tuple[str, str], out_dir: Path) -> list[str]:
+    """Write the export bundle's files into ``out_dir`` (atomically, each), unless they are already there.
+
+    A marker records the export key and each file's size and mtime: when it matches, nothing is read
+    from the store (a no-op rerun of a large model skips decompressing its decks).
+    """
+    marker = out_dir / _EXPORT_MARKER
+    try:
+        previous = json.loads(marker.read_text(encoding="utf-8"))
+        if previous.get("key") == export_key[1] and _stamps(out_dir, previous["files"]) == previous["files"]:
+            return [str(out_dir / name) for name in previous["files"]]
+    except (OSError, ValueError, KeyError, TypeError, AttributeError):
+        pass
     bundle = decode(*store.read(*export_key))
     out_dir.mkdir(parents=True, exist_ok=True)
     written = []
-    for name, data in bundle.files().items():
+    files = bundle.files()
+    for name, data in files.items():
         path = out_dir / name
         path.parent.mkdir(parents=True, exist_ok=True)
         if not (path.is_file() and path.stat().st_size == len(data) and path.read_bytes() == data):
@@ -230,6 +258,11 @@ def _write_outputs(store: ArtifactStore, export_key: tuple[str, str], out_dir: P
             staging.write_bytes(data)
             os.replace(staging, path)
         written.append(str(path))
+    stamps = _stamps(out_dir, files)
+    if stamps is not None:
+        staging = marker.with_name(marker.name + f".{uuid.uuid4().hex[:6]}.part")
+        staging.write_text(json.dumps({"key": export_key[1], "files": stamps}), encoding="utf-8")
+        os.replace(staging, marker)
     return written
 
 

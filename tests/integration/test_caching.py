@@ -35,6 +35,12 @@ def test_second_run_computes_nothing(baseline: dict, session_store: Path, tmp_pa
     total = sum(c["computed"] for c in baseline["stages"].values())
     assert sum(c["cached"] for c in again["stages"].values()) == total
     assert sorted(Path(p).name for p in again["outputs"]) == sorted(Path(p).name for p in baseline["outputs"])
+    deck = tmp_path / "model.inp"
+    original = deck.read_bytes()
+    assert original == (Path(baseline["out_dir"]) / "model.inp").read_bytes()
+    deck.write_bytes(original[:-10])  # an edited output file is noticed and rewritten from the store
+    wovenflow.run(PLAIN, store=session_store, out=tmp_path, scheduler="sync", overrides=FAST)
+    assert deck.read_bytes() == original
 
 
 def test_manifests_validate_against_schema(baseline: dict, session_store: Path) -> None:
