@@ -48,6 +48,8 @@ QUICK = ROOT / "workflows" / "plain_weave.yaml"
 ALL_CASES = ("cold", "noop", "move", "fiber", "edge", "sweep", "dask", "scaling", "deck")
 TOW_STAGES = ("tow_surface", "surface_depenetrate", "tow_profiles", "tow_mesh", "mesh_depenetrate", "touch")
 SWEEP_SIZES = ("0.4", "0.3", "0.2")
+#: Environment of the benchmarked processes (``--snapshot`` puts a frozen copy of ``src`` first on the path).
+_ENV: dict[str, str] = dict(os.environ)
 
 
 class _TreeMemory:
@@ -91,7 +93,7 @@ def _process(cmd: list[str]) -> tuple[str, dict[str, float]]:
     """Run ``cmd`` (cwd = repo root); return its stdout and wall / CPU / memory figures."""
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     start = time.perf_counter()
-    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    proc = subprocess.Popen(cmd, cwd=ROOT, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=_ENV)
     with _TreeMemory(proc.pid) as memory:
         out, err = proc.communicate()
     wall = time.perf_counter() - start
@@ -190,7 +192,7 @@ def _scaling(workflow: Path, cells: list[int], workers: list[int]) -> list[dict[
             task_seconds = sum(v["seconds"] for v in record["stages"].values())
             rows.append({"cells": n, "workers": w, "tows": record["tows"], "elements": record["elements"], **figures,
                          "stage_wall_s": record["wall_seconds"], "task_seconds": round(task_seconds, 2),
-                         "stages": record["stages"]})
+                         "stages": record["stages"], "source": record.get("source")})
     by = {(r["cells"], r["workers"]): r for r in rows}
     base = min(cells)
     for r in rows:
@@ -248,6 +250,8 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--cells", help="unit cells for the scaling curve, comma separated (default 1,4,16)")
     parser.add_argument("--output", default=str(ROOT / "benchmarks.json"))
     parser.add_argument("--work", help="folder for the stores and outputs (default: a new temporary folder)")
+    parser.add_argument("--snapshot", action="store_true",
+                        help="run a frozen copy of src/ (edits to the checkout during the run then change no cache key)")
     args = parser.parse_args(argv)
     workflow = Path(args.workflow or (QUICK if args.quick else PAPER)).resolve()
     cases = list(args.cases or ALL_CASES)
@@ -255,6 +259,13 @@ def main(argv: list[str] | None = None) -> int:
     work = Path(args.work or tempfile.mkdtemp(prefix="wovenflow-bench-"))
     work.mkdir(parents=True, exist_ok=True)
     store, out = work / "store", work / "out"
+    if args.snapshot:
+        import shutil
+
+        frozen = work / "src"
+        shutil.rmtree(frozen, ignore_errors=True)
+        shutil.copytree(ROOT / "src", frozen, ignore=shutil.ignore_patterns("__pycache__", "*.egg-info"))
+        _ENV["PYTHONPATH"] = os.pathsep.join([str(frozen), *filter(None, [os.environ.get("PYTHONPATH")])])
     sched = args.scheduler
     result: dict[str, Any] = {"machine": _machine(workflow), "rows": [], "cases": cases,
                               "started": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime())}

@@ -132,7 +132,10 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
     hexes = sum(len(m.hexahedra) + len(m.wedges) for m in meshes)
     stages = {s: {"tasks": len(v), "seconds": round(sum(v), 3), "mean": round(sum(v) / len(v), 4),
                   "max": round(max(v), 3), "cpu_seconds": round(cpu_seconds[s], 3)} for s, v in seconds.items() if v}
-    return {"workflow": str(workflow), "overrides": list(overrides), "workers": workers, "tows": len(sources),
+    import wovenflow
+
+    return {"workflow": str(workflow), "source": str(Path(wovenflow.__file__).parent), "overrides": list(overrides),
+            "workers": workers, "tows": len(sources),
             "elements": hexes, "wall_seconds": round(wall, 3), "stages": stages}
 
 
