@@ -160,3 +160,11 @@ def test_a_rerun_on_the_same_artifacts_keeps_the_pictures_and_updates_the_run(se
     third = wovenflow.run(PLAIN, store=session_store, out=out, scheduler="sync", overrides=[*FAST, "matrix.edge_length=0.6"])
     assert third["status"] == "ok"
     assert (out / "matrix_cut.png").stat().st_mtime_ns != stamps["matrix_cut.png"]
+
+
+def test_report_gives_the_overlap_before_and_after_de_penetration(report: dict) -> None:
+    contact = report["contact"]
+    assert contact["recorded"]
+    assert contact["overlap_before"] >= contact["overlap_after"] >= 0.0
+    assert contact["overlap_after"] <= 1e-6 * report["volume_fractions"]["tow_volume"]
+    assert not [w for w in report["warnings"] if "still overlap" in w["message"]]

@@ -193,6 +193,27 @@ def run_section(record: Mapping[str, Any]) -> dict[str, Any]:
     }
 
 
+def contact_section(inputs: ReportInputs) -> dict[str, Any]:
+    """Overlap volume (unit^3) of all tow pairs before and after the mesh de-penetration.
+
+    From the per-tow records (each pair is recorded by the tow whose name sorts first): ``before`` between
+    the swept meshes, ``after`` between the final meshes (zero when the de-penetration did its job).
+    """
+    before = {f"{tow}|{other}": float(v) for tow, r in inputs.mesh_reports.items()
+              for other, v in dict((r.get("depenetration") or {}).get("overlap_before") or {}).items()}
+    after = {f"{tow}|{other}": float(v) for tow, r in inputs.touch_reports.items()
+             for other, v in dict((r.get("touch") or {}).get("overlap_after") or {}).items()}
+    worst = max(after.items(), key=lambda kv: kv[1], default=("", 0.0))
+    return {
+        "recorded": bool(before or after),
+        "overlap_before": float(sum(before.values())),
+        "overlap_after": float(sum(after.values())),
+        "pairs_overlapping_before": sum(v > 0 for v in before.values()),
+        "pairs_overlapping_after": sum(v > 0 for v in after.values()),
+        "worst_pair_after": {"pair": worst[0], "volume": float(worst[1])},
+    }
+
+
 def build_report(inputs: ReportInputs, record: Mapping[str, Any], quality: Mapping[str, np.ndarray] | None = None) -> dict[str, Any]:
     """The run report as a JSON-able dict (see the module docstring and the report schema).
 
@@ -218,6 +239,7 @@ def build_report(inputs: ReportInputs, record: Mapping[str, Any], quality: Mappi
             "tow_volume": tow_volume, "matrix_volume": matrix["volume"], "tow": vt,
             "tow_fiber_volume_fraction": fiber_in_tows, "fiber": vt * fiber_in_tows,
         },
+        "contact": contact_section(inputs),
         "run": run_section(record),
     }
     report["table"] = paper_table(report)

@@ -64,6 +64,16 @@ def _tow_rows(report: Mapping[str, Any]) -> list[dict[str, Any]]:
     return rows
 
 
+def _contact_line(report: Mapping[str, Any]) -> str:
+    contact = report.get("contact") or {}
+    if not contact.get("recorded"):
+        return ""
+    unit = html.escape(report["units"])
+    return (f"<p>tow overlap before de-penetration {contact['overlap_before']:.4g} {unit}&sup3; "
+            f"({contact['pairs_overlapping_before']} pairs), after {contact['overlap_after']:.4g} {unit}&sup3; "
+            f"({contact['pairs_overlapping_after']} pairs)</p>")
+
+
 def report_html(report: Mapping[str, Any], pictures: Mapping[str, bytes]) -> str:
     """The report as a page that opens offline: summary table, fractions, warnings, tows, run, pictures."""
     run = report["run"]
@@ -78,6 +88,7 @@ def report_html(report: Mapping[str, Any], pictures: Mapping[str, bytes]) -> str
         f"<p class='big'>fiber volume fraction {100 * vf['fiber']:.2f} %</p>",
         f"<p>tow volume fraction {100 * vf['tow']:.2f} % &times; fiber fraction in the tows {vf['tow_fiber_volume_fraction']:.3g}"
         f" (tows {vf['tow_volume']:.4g}, matrix {vf['matrix_volume']:.4g} {html.escape(report['units'])}&sup3;)</p>",
+        _contact_line(report),
         "<h2>Model summary</h2>", _table(report["table"], ("item", "type", "count"), left=2),
         "<h2>Warnings</h2>",
     ]

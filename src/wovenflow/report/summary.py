@@ -68,6 +68,13 @@ def report_warnings(report: Mapping[str, Any], failures: Sequence[Mapping[str, A
                         "message": f"{tow['quality']['not_compdam_compatible']} elements CompDam cannot use (C3D6 wedges)"})
         for w in tow["warnings"]:
             out.append({"kind": "stage", "tow": tow["name"], "message": w})
+    contact = report.get("contact") or {}
+    tow_volume = float(report["volume_fractions"]["tow_volume"])
+    if contact.get("recorded") and contact["overlap_after"] > 1e-6 * tow_volume:
+        worst = contact["worst_pair_after"]
+        out.append({"kind": "depenetration", "tow": worst["pair"].split("|")[0] or None,
+                    "message": f"tows still overlap after de-penetration: {contact['overlap_after']:.3g} in "
+                               f"{contact['pairs_overlapping_after']} pairs (worst {worst['pair']}: {worst['volume']:.3g})"})
     mr = report["matrix"]["mean_ratio"]
     if mr["below_threshold"]:
         out.append({"kind": "low_quality", "tow": None,
