@@ -146,7 +146,7 @@ def matrix_mesh(
     if params.get("snap_cavities", False):
         cav = ~on_domain
         points, skin_report = snap_to_skins(points, tets[kept], position[element[cav]], face[cav], owner[cav], clipped, limit)
-    points, snap_report = snap_to_domain(points, tets[kept], snap_e, snap_f, snap_side, domain)
+    points, snap_report = snap_to_domain(points, tets[kept], snap_e, snap_f, snap_side, domain, limit)
     t_faces = perf_counter()
 
     # compact, quadratic, split matrix / tow regions

@@ -29,6 +29,7 @@ def snap_to_domain(
     face: np.ndarray,
     side: np.ndarray,
     domain: DomainSurface,
+    limit: float = np.inf,
 ) -> tuple[np.ndarray, dict[str, float | int]]:
     """Snap the corner nodes of domain faces onto the domain.
 
@@ -44,30 +45,38 @@ def snap_to_domain(
         Box side of each face (row of ``BOX_SIDES``); ignored for a non-box domain.
     domain : DomainSurface
         The surface snapped to (a box: side planes; else closest points on its triangles).
+    limit : float
+        Largest move: a vertex farther from its side (a face misfiled by fTetWild's slivers) stays.
 
     Returns
     -------
     points : (n, 3) float64
         New array; only boundary vertices moved.
     report : dict
-        ``snap_max`` (largest move), ``snap_undone`` (vertices left unsnapped to keep volumes positive).
+        ``snap_max`` (largest move), ``snap_undone`` (vertices left unsnapped to keep volumes positive),
+        ``snap_too_far`` (vertices farther than ``limit``, left in place).
 
     """
     moved = np.array(points, dtype=np.float64, copy=True)
     corners = np.take_along_axis(np.asarray(tets)[element, :4], TET4_FACES[face], axis=1)
+    too_far = 0
     if domain.is_box:
         for k in range(6):
             ids = np.unique(corners[side == k])
             axis, upper = divmod(k, 2)
-            moved[ids, axis] = domain.box[upper, axis]
+            near = np.abs(moved[ids, axis] - domain.box[upper, axis]) <= limit
+            too_far += int(np.count_nonzero(~near))
+            moved[ids[near], axis] = domain.box[upper, axis]
     else:
         ids = np.unique(corners)
         surface = trimesh.Trimesh(domain.vertices, domain.faces, process=False)
-        closest, _, _ = trimesh.proximity.closest_point(surface, moved[ids])
-        moved[ids] = closest
+        closest, distance, _ = trimesh.proximity.closest_point(surface, moved[ids])
+        near = distance <= limit
+        too_far = int(np.count_nonzero(~near))
+        moved[ids[near]] = closest[near]
     moved, undone = _undo_inversions(points, moved, tets)
     shift = np.linalg.norm(moved - points, axis=1)
-    return moved, {"snap_max": float(shift.max(initial=0.0)), "snap_undone": int(undone)}
+    return moved, {"snap_max": float(shift.max(initial=0.0)), "snap_undone": int(undone), "snap_too_far": too_far}
 
 
 def _undo_inversions(points: np.ndarray, moved: np.ndarray, tets: np.ndarray) -> tuple[np.ndarray, int]:
