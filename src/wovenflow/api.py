@@ -423,28 +423,61 @@ def sweep(
     workers: int | None = None,
     overrides: Iterable[str] | None = None,
     progress: ProgressCallback | None = None,
+    parallel: int | None = None,
 ) -> list[dict[str, Any]]:
     """Run every combination of ``vary`` (dotted key -> values); one output folder per variant.
 
-    Variants share the store, so upstream artifacts common to several variants are computed once.
+    Variants share the store, so upstream artifacts common to several variants are computed once: the
+    geometry and the input-surface de-penetration are run first (once), then the variants. With the
+    ``processes`` scheduler up to ``parallel`` variants run at once (default: as many as there are
+    workers), each with its share of the workers, so the single-threaded matrix meshing of two variants
+    overlaps. Records come back in the order of the combinations; a failed variant raises
+    :class:`RunFailed` once every variant has finished.
     """
     import itertools
+    from concurrent.futures import ThreadPoolExecutor
 
     keys = list(vary)
-    records = []
     base_overrides = list(overrides or [])
-    for combo in itertools.product(*(vary[k] for k in keys)):
+    combos = list(itertools.product(*(vary[k] for k in keys)))
+    first = _load(workflow, base_overrides)
+    sched = scheduler or first.workflow.runtime.scheduler
+    n_workers = workers or first.workflow.runtime.workers
+    lanes = max(1, min(len(combos), parallel if parallel is not None else (n_workers if sched == "processes" else 1)))
+    if sched in ("sync", "threads"):
+        lanes = 1  # tasks would share this process: the TetWild adapter changes the working directory
+
+    def one(combo: tuple[str, ...], share: int, show: ProgressCallback | None) -> dict[str, Any]:
         sets = [f"{k}={v}" for k, v in zip(keys, combo, strict=True)]
         loaded = _load(workflow, base_overrides + sets)
         tag = "_".join(f"{k.rsplit('.', 1)[-1]}-{v}" for k, v in zip(keys, combo, strict=True))
         folder = Path(out) if out is not None else Path("out") / loaded.workflow.name
         record = run(
-            workflow, store=store, out=folder / tag, scheduler=scheduler,
-            workers=workers, overrides=base_overrides + sets, progress=progress,
+            workflow, store=store, out=folder / tag, scheduler=sched,
+            workers=share, overrides=base_overrides + sets, progress=show,
         )
         record["variant"] = dict(zip(keys, combo, strict=True))
-        records.append(record)
-    return records
+        return record
+
+    if lanes == 1:
+        return [one(combo, n_workers, progress) for combo in combos]
+    # the part every variant shares (unless the sweep varies it), once, with all the workers
+    shared = [f"{k}={v}" for k, v in zip(keys, combos[0], strict=True)]
+    run(workflow, store=store, out=os.devnull, scheduler=sched, workers=n_workers,
+        overrides=base_overrides + shared, until="surface_depenetrate")
+    share = max(1, n_workers // lanes)
+    with ThreadPoolExecutor(max_workers=lanes, thread_name_prefix="wovenflow-variant") as pool:
+        futures = [pool.submit(one, combo, share, None) for combo in combos]
+        outcomes = []
+        for future in futures:
+            try:
+                outcomes.append(future.result())
+            except RunFailed as exc:
+                outcomes.append(exc)
+    failed = [o for o in outcomes if isinstance(o, RunFailed)]
+    if failed:
+        raise failed[0]
+    return [o for o in outcomes if not isinstance(o, RunFailed)]
 
 
 # ---------------------------------------------------------------------------------------------- report

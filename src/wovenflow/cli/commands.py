@@ -82,7 +82,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     with LiveProgress(enabled=not args.quiet and sys.stderr.isatty()) as live:
         records = api.sweep(
             args.workflow, _parse_vary(args.vary), store=args.store, out=args.out, scheduler=args.scheduler,
-            workers=args.workers, overrides=args.overrides, progress=live.update,
+            workers=args.workers, overrides=args.overrides, progress=live.update, parallel=args.parallel,
         )
     rows = []
     for r in records:
