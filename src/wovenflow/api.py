@@ -20,7 +20,7 @@ from typing import Any
 from wovenflow.config.loading import load_workflow_file
 from wovenflow.config.models import Workflow
 from wovenflow.data import NeighbourGraph, decode
-from wovenflow.errors import InputError, WovenflowError
+from wovenflow.errors import InputError, StoreError, WovenflowError
 from wovenflow.graphspec import NodeRequest
 from wovenflow.pipeline import STAGE_ORDER, geometry_requests, model_requests, tow_sources
 from wovenflow.runtime.execute import FAILED
@@ -295,12 +295,52 @@ def run(
     until : run only the stages up to and including this one (e.g. ``"touch"``: every per-tow stage, no
         matrix, assembly or export); nothing is written to ``out``.
 
+    A node that finds a corrupt artifact in the store moves it to quarantine and fails; the run is then
+    retried once, recomputing what was quarantined (the record's ``healed`` lists what was found).
+
     Raises
     ------
     RunFailed
         When a node fails (without ``keep_going``); its ``record`` is the run record.
 
     """
+    def attempt() -> dict[str, Any]:
+        return _run_attempt(workflow, store=store, out=out, scheduler=scheduler, workers=workers, overrides=overrides,
+                            keep_going=keep_going, progress=progress, phases=phases, until=until)
+
+    try:
+        record = attempt()
+    except (StoreError, RunFailed) as exc:
+        if not _quarantined(str(exc)):
+            raise
+        healed = [str(exc)]
+    else:
+        healed = [f["error"] for f in record.get("failures", []) if _quarantined(str(f.get("error", "")))]
+        if not healed:
+            return record
+    record = attempt()
+    record["healed"] = healed
+    return record
+
+
+def _quarantined(message: str) -> bool:
+    return "moved to quarantine" in message
+
+
+def _run_attempt(
+    workflow: Workflow | str | os.PathLike[str],
+    *,
+    store: str | os.PathLike[str] | None,
+    out: str | os.PathLike[str] | None,
+    scheduler: str | None,
+    workers: int | None,
+    overrides: Iterable[str] | None,
+    keep_going: bool | None,
+    progress: ProgressCallback | None,
+    phases: int,
+    until: str | None,
+) -> dict[str, Any]:
+    """One attempt of :func:`run`."""
     start = time.perf_counter()
     loaded = _load(workflow, overrides)
     wf = loaded.workflow

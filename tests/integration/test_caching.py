@@ -99,3 +99,21 @@ def test_moving_one_tow_reruns_its_chain_and_its_neighbours_only(baseline: dict,
     assert ran["touch"] == {n for n in graph.names if n in changed or changed & set(graph.neighbours_of(n))}
     assert len(near) < len(graph.names)  # the test means something: some tows were left alone
     assert computed["neighbours"] == computed["matrix"] == computed["assembly"] == computed["export"] == 1
+
+
+def test_a_corrupt_input_is_quarantined_and_the_run_heals_itself(baseline: dict, session_store: Path, tmp_path: Path) -> None:
+    """A node reading a damaged artifact fails; the run retries once and recomputes what was quarantined."""
+    store = ArtifactStore(session_store)
+    wovenflow.run(PLAIN, store=session_store, out=tmp_path / "again", scheduler="sync", overrides=FAST)  # refs = baseline
+    by_label = {e[2]: (e[0], e[1]) for e in store.refs()["plain_weave"]}
+    stage, key = by_label["mesh_depenetrate[" + decode(*store.read(*by_label["neighbours"])).names[0] + "]"]
+    chunks = [p for p in Path(store.entry_path(stage, key)).rglob("*") if p.is_file() and p.name != "zarr.json"]
+    target = max(chunks, key=lambda p: p.stat().st_size)
+    data = bytearray(target.read_bytes())
+    data[len(data) // 2] ^= 0xFF
+    target.write_bytes(bytes(data))
+    record = wovenflow.run(PLAIN, store=session_store, out=tmp_path, scheduler="sync", overrides=[*FAST, "matrix.edge_length=0.45"])
+    assert record["status"] == "ok"
+    assert len(record["healed"]) == 1 and "quarantine" in record["healed"][0]
+    assert record["stages"]["mesh_depenetrate"]["computed"] == 1  # only the damaged artifact was rebuilt
+    assert store.has(stage, key) and store.verify(stage, key) == []  # same content, so the same key again

@@ -62,6 +62,9 @@ class RunRecord(_Open):
     out_dir: str
     failures: list[dict[str, Any]] = Field(default_factory=list)
     lost_races: int = 0
+    healed: list[str] = Field(
+        default_factory=list, description="Corrupt artifacts found (and quarantined) by a first attempt; the run was retried once"
+    )
 
 
 class RunEvent(_Open):
