@@ -134,9 +134,28 @@ def face_owners_by_probe(
     if not skins or not len(cand):
         confidence[cand] = 0.0
         return owner, confidence
-    w = np.stack([winding_numbers(v, f, q[cand]) for v, f in skins], axis=1)
-    owner[cand] = np.argmax(w, axis=1)
-    confidence[cand] = w.max(axis=1)
+    # only the skins whose bounding box holds a probe can own it (the winding number of a closed
+    # skin is ~0 outside it): one winding call per skin on its own candidates, not on every probe
+    points = q[cand]
+    best = np.full(len(cand), -np.inf)
+    best_owner = np.full(len(cand), -1, dtype=np.int64)
+    for i, (v, f) in enumerate(skins):
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        pad = 1e-6 * float(np.linalg.norm(hi - lo)) + 1e-12
+        near = np.flatnonzero(np.all((points >= lo - pad) & (points <= hi + pad), axis=1))
+        if not len(near):
+            continue
+        w = winding_numbers(v, f, points[near])
+        better = w > best[near]
+        best[near[better]] = w[better]
+        best_owner[near[better]] = i
+    lost = np.flatnonzero(best_owner < 0)  # in no skin's box: the old all-skins vote
+    if len(lost):
+        w = np.stack([winding_numbers(v, f, points[lost]) for v, f in skins], axis=1)
+        best_owner[lost] = np.argmax(w, axis=1)
+        best[lost] = w.max(axis=1)
+    owner[cand] = best_owner
+    confidence[cand] = best
     return owner, confidence
 
 
