@@ -28,20 +28,27 @@ __all__ = ["STAGES", "STAGE_ORDER", "geometry_requests", "model_requests", "tow_
 
 _T = "wovenflow.pipeline_tasks"
 
+#: Source files every stage's key covers besides its own package: the containers, the tolerances and the
+#: adapters below that call the stage functions.
+_COMMON = ("wovenflow.data", "wovenflow.tolerances", "wovenflow.pipeline_tasks")
+_GEOMETRY = ("wovenflow.geometry", "wovenflow.engines.manifold", "wovenflow.engines.winding", *_COMMON)
+_TOWS = ("wovenflow.tows", "wovenflow.engines.winding", *_COMMON)
+_CONTACT = ("wovenflow.contact", "wovenflow.engines.manifold", "wovenflow.engines.winding", *_COMMON)
+
 STAGES: dict[str, StageSpec] = {
     s.name: s
     for s in [
-        StageSpec("domain", 1, ("wovenflow.geometry", "wovenflow.data"), ("trimesh", "manifold3d", "numpy"), f"{_T}:run_domain", per_tow=False),
-        StageSpec("tow_surface", 1, ("wovenflow.geometry", "wovenflow.data"), ("trimesh", "manifold3d", "numpy"), f"{_T}:run_tow_surface"),
-        StageSpec("neighbours", 1, ("wovenflow.geometry", "wovenflow.data"), ("numpy",), f"{_T}:run_neighbours", per_tow=False),
-        StageSpec("surface_depenetrate", 1, ("wovenflow.contact", "wovenflow.data", "wovenflow.engines"), ("trimesh", "libigl", "numpy"), f"{_T}:run_surface_depenetrate"),
-        StageSpec("tow_profiles", 1, ("wovenflow.tows", "wovenflow.data"), ("trimesh", "numpy", "scipy"), f"{_T}:run_tow_profiles"),
-        StageSpec("tow_mesh", 1, ("wovenflow.tows", "wovenflow.data"), ("trimesh", "numpy", "scipy"), f"{_T}:run_tow_mesh"),
-        StageSpec("mesh_depenetrate", 1, ("wovenflow.contact", "wovenflow.data", "wovenflow.engines"), ("trimesh", "libigl", "numpy"), f"{_T}:run_mesh_depenetrate"),
-        StageSpec("touch", 1, ("wovenflow.contact", "wovenflow.data", "wovenflow.engines"), ("trimesh", "libigl", "numpy"), f"{_T}:run_touch"),
-        StageSpec("matrix", 1, ("wovenflow.matrix", "wovenflow.data", "wovenflow.engines"), ("pytetwild", "manifold3d", "libigl", "trimesh", "numpy"), f"{_T}:run_matrix", per_tow=False),
-        StageSpec("assembly", 1, ("wovenflow.assembly", "wovenflow.data"), ("numpy",), f"{_T}:run_assembly", per_tow=False),
-        StageSpec("export", 1, ("wovenflow.export", "wovenflow.data"), ("numpy", "meshio", "matplotlib"), f"{_T}:run_export", per_tow=False),
+        StageSpec("domain", 1, _GEOMETRY, ("trimesh", "manifold3d", "numpy"), f"{_T}:run_domain", per_tow=False),
+        StageSpec("tow_surface", 1, _GEOMETRY, ("trimesh", "manifold3d", "libigl", "numpy"), f"{_T}:run_tow_surface"),
+        StageSpec("neighbours", 1, _GEOMETRY, ("numpy",), f"{_T}:run_neighbours", per_tow=False),
+        StageSpec("surface_depenetrate", 1, _CONTACT, ("trimesh", "libigl", "manifold3d", "numpy", "scipy"), f"{_T}:run_surface_depenetrate"),
+        StageSpec("tow_profiles", 1, _TOWS, ("trimesh", "numpy", "scipy", "libigl"), f"{_T}:run_tow_profiles"),
+        StageSpec("tow_mesh", 1, _TOWS, ("trimesh", "numpy", "scipy", "libigl"), f"{_T}:run_tow_mesh"),
+        StageSpec("mesh_depenetrate", 1, _CONTACT, ("trimesh", "libigl", "manifold3d", "numpy", "scipy"), f"{_T}:run_mesh_depenetrate"),
+        StageSpec("touch", 1, _CONTACT, ("trimesh", "libigl", "manifold3d", "numpy", "scipy"), f"{_T}:run_touch"),
+        StageSpec("matrix", 1, ("wovenflow.matrix", "wovenflow.engines", *_COMMON), ("pytetwild", "manifold3d", "libigl", "trimesh", "numpy"), f"{_T}:run_matrix", per_tow=False),
+        StageSpec("assembly", 1, ("wovenflow.assembly", *_COMMON), ("numpy",), f"{_T}:run_assembly", per_tow=False),
+        StageSpec("export", 1, ("wovenflow.export", *_COMMON), ("numpy", "meshio", "matplotlib"), f"{_T}:run_export", per_tow=False),
     ]
 }
 
