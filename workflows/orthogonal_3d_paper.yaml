@@ -13,4 +13,6 @@ tows:
   through_thickness: 2
 matrix:
   edge_length: 0.2
-  epsilon: 2.0e-3
+  # the envelope is relative to the domain diagonal (22.9 mm here): 1e-3 is 0.023 mm; 2e-3 made the
+  # ~0.18 mm thin tow cavities about 7.8 % too big (measured on a quarter of the cell)
+  epsilon: 1.0e-3
