@@ -112,7 +112,8 @@ def test_a_corrupt_input_is_quarantined_and_the_run_heals_itself(baseline: dict,
     data = bytearray(target.read_bytes())
     data[len(data) // 2] ^= 0xFF
     target.write_bytes(bytes(data))
-    record = wovenflow.run(PLAIN, store=session_store, out=tmp_path, scheduler="sync", overrides=[*FAST, "matrix.edge_length=0.45"])
+    # a matrix no other test builds, so it reads every final tow mesh, the damaged one too
+    record = wovenflow.run(PLAIN, store=session_store, out=tmp_path, scheduler="sync", overrides=[*FAST, "matrix.edge_length=0.47"])
     assert record["status"] == "ok"
     assert len(record["healed"]) == 1 and "quarantine" in record["healed"][0]
     assert record["stages"]["mesh_depenetrate"]["computed"] == 1  # only the damaged artifact was rebuilt

@@ -13,9 +13,10 @@ from .conftest import FAST, PLAIN
 def test_two_variants_at_once_share_the_tow_stages_and_each_get_their_own_model(baseline: dict, session_store: Path,
                                                                               tmp_path: Path) -> None:
     base = [o for o in FAST if not o.startswith("matrix.edge_length")]
-    records = wovenflow.sweep(PLAIN, {"matrix.edge_length": ["0.55", "0.6"]}, store=session_store, out=tmp_path,
+    # edge lengths no other test uses, so each variant builds its own matrix
+    records = wovenflow.sweep(PLAIN, {"matrix.edge_length": ["0.53", "0.57"]}, store=session_store, out=tmp_path,
                               scheduler="processes", workers=2, overrides=base, parallel=2)
-    assert [r["variant"] for r in records] == [{"matrix.edge_length": "0.55"}, {"matrix.edge_length": "0.6"}]
+    assert [r["variant"] for r in records] == [{"matrix.edge_length": "0.53"}, {"matrix.edge_length": "0.57"}]
     for record in records:
         assert record["status"] == "ok"
         stages = record["stages"]
