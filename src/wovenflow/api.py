@@ -79,7 +79,7 @@ def _now() -> str:
 
 
 def _estimate_guard(workflow: Workflow, store: ArtifactStore, nodes: Sequence[PlannedNode]) -> None:
-    """Refuse absurd sizes before the tow stages start (estimate from the tow bounding boxes)."""
+    """Refuse absurd sizes before the tow stages start (tows: from their extents; matrix: from the domain volume)."""
     import numpy as np
 
     total = 0.0
@@ -97,6 +97,20 @@ def _estimate_guard(workflow: Workflow, store: ArtifactStore, nodes: Sequence[Pl
             "use a larger fiber_element_size or fewer perimeter_seeds (or raise tows.max_elements)",
             field="tows.fiber_element_size",
         )
+    domain = next((n for n in nodes if n.stage == "domain" and store.has(n.stage, n.key)), None)
+    if domain is not None:
+        arrays, _attrs = store.read(domain.stage, domain.key)
+        corners = np.asarray(arrays["vertices"], dtype=float)[np.asarray(arrays["faces"], dtype=np.int64)]
+        volume = abs(float(np.einsum("ij,ij->i", corners[:, 0], np.cross(corners[:, 1], corners[:, 2])).sum())) / 6.0
+        edge = workflow.matrix.edge_length
+        tets = volume / (edge**3 / (6.0 * np.sqrt(2.0)))  # regular tets filling the domain: a lower bound
+        if tets > workflow.matrix.max_elements:
+            raise InputError(
+                f"the matrix would have at least {tets:.3g} tetrahedra (domain {volume:.4g} units^3 at edge_length {edge:g}), "
+                f"over matrix.max_elements = {workflow.matrix.max_elements:.3g}; use a larger matrix.edge_length "
+                "(or raise matrix.max_elements)",
+                field="matrix.edge_length",
+            )
 
 
 class _Run:

@@ -158,9 +158,9 @@ def model_requests(workflow: Workflow, neighbours: NeighbourGraph) -> list[NodeR
             )
         )
     final_meshes = tuple(f"mesh_depenetrate[{n}]" for n in neighbours.names)
-    requests.append(
-        NodeRequest(STAGES["matrix"], "matrix", workflow.matrix.model_dump(mode="json"), {"tows": final_meshes, "domain": ("domain",)})
-    )
+    matrix_params = workflow.matrix.model_dump(mode="json")
+    matrix_params.pop("max_elements")  # a guard checked before the run, not an input of the mesh
+    requests.append(NodeRequest(STAGES["matrix"], "matrix", matrix_params, {"tows": final_meshes, "domain": ("domain",)}))
     assembly_params = {
         "materials": workflow.materials.model_dump(mode="json"),
         "assembly": workflow.assembly.model_dump(mode="json"),

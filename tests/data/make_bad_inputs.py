@@ -191,6 +191,8 @@ def _cases() -> dict[str, tuple[Callable[[Path], None], dict[str, object]]]:
                              {"command": "validate", "tow": None, "expect": ["workflow.yaml", "geometry.domain", "must exceed"]}),
         "absurd_fiber_element_size": (lambda d: _workflow(d, PLAIN + "tows: {fiber_element_size: 1.0e-7}\n"),
                                       {"command": "run", "tow": None, "expect": ["tows.fiber_element_size", "about", "max_elements"]}),
+        "absurd_matrix_edge_length": (lambda d: _workflow(d, PLAIN + "matrix: {edge_length: 1.0e-4}\n"),
+                                      {"command": "run", "tow": None, "expect": ["matrix.edge_length", "at least", "max_elements"]}),
     }
 
 

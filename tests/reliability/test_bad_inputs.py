@@ -67,7 +67,7 @@ def test_bad_input_gives_one_clear_message_and_no_artifact(case: str, tmp_path: 
         failed = [e for e in store.run_log(run_id) if e["event"] == "failed"]
         assert [e["node"] for e in failed] == [f"tow_surface[{spec['tow']}]"]
         assert failed[0]["error_type"] == "InputError"
-    if case == "absurd_fiber_element_size":  # refused from the estimate before any tow work
+    if case.startswith("absurd_"):  # refused from the estimate before any tow work
         stages = {s for s, _ in entries}
         assert stages <= {"domain", "tow_surface", "neighbours"}, stages
     for stage, key in entries:

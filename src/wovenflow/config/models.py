@@ -147,6 +147,11 @@ class MatrixConfig(_Frozen):
         10.0, gt=3.0, description="TetWild stops optimising when the worst tet's AMIPS energy is below this (3 = regular tet)"
     )
     max_its: PositiveInt = Field(80, description="Largest number of TetWild optimisation passes")
+    max_elements: PositiveFloat = Field(
+        3.0e7,
+        description="Refuse a run whose matrix would have more tetrahedra than this, estimated from the domain "
+        "volume and edge_length before any tow is meshed (the estimate is a lower bound)",
+    )
     skin_simplify: float = Field(
         0.0, ge=0.0, le=1.0,
         description="Coarsen the tow skins given to TetWild within this fraction of the envelope, volume kept (0 = off)",
