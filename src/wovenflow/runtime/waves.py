@@ -50,18 +50,6 @@ class WaveRun:
         return [n for plan in self.plans for n in plan.nodes]
 
 
-def _blocker(request: NodeRequest, located: Mapping[str, Located], failed: set[str], waiting: set[str]) -> str:
-    for labels in request.inputs.values():
-        for label in labels:
-            if label in failed:
-                return label
-    for labels in request.inputs.values():
-        for label in labels:
-            if label not in located and label in waiting:
-                return label
-    return next((label for labels in request.inputs.values() for label in labels if label not in located), "?")
-
-
 def run_waves(
     requests: Sequence[NodeRequest],
     store: ArtifactStore,
@@ -111,9 +99,9 @@ def run_waves(
             except StoreError:
                 failed.add(node.label)
         remaining = drop_blocked(plan.waiting, failed, out.blocked)
-    waiting = {r.label for r in remaining}
-    for request in remaining:
-        out.blocked.append((request, _blocker(request, out.located, failed, waiting)))
+    for request in remaining:  # never keyable (not reached: drop_blocked takes those reading a failure)
+        missing = next((label for labels in request.inputs.values() for label in labels if label not in out.located), "?")
+        out.blocked.append((request, missing))
     return out
 
 
