@@ -164,21 +164,8 @@ def cylinder_tow_mesh(
         + perimeter[None, :, 0, None] * radius_a * frame[1]
         + perimeter[None, :, 1, None] * radius_b * frame[2]
     )
-    m = len(hexahedra)
-    return TowMesh(
-        name=name,
-        role=role,
-        nodes=nodes,
-        hexahedra=hexahedra,
-        wedges=np.zeros((0, 6), dtype=np.int64),
-        orientations=np.broadcast_to(frame, (m, 3, 3)),
-        skin_element=skin_element,
-        skin_face=skin_face,
-        profile_centroids=origins,
-        profile_axes=np.broadcast_to(frame, (n_along + 1, 3, 3)),
-        profile_seeds=seeds,
-        report={"generator": "cylinder_tow_mesh", "radius_a": radius_a, "radius_b": radius_b, "length": length},
-    )
+    return _straight_tow(name, role, nodes, hexahedra, skin_element, skin_face, frame, origins, seeds,
+                         {"generator": "cylinder_tow_mesh", "radius_a": radius_a, "radius_b": radius_b, "length": length})
 
 
 def box_tow_mesh(
@@ -226,21 +213,8 @@ def box_tow_mesh(
     seeds[:, :, axis] = stations[:, None]
     seeds[:, :, b1] = corners[None, :, 0]
     seeds[:, :, b2] = corners[None, :, 1]
-    m = len(hexahedra)
-    return TowMesh(
-        name=name,
-        role=role,
-        nodes=nodes,
-        hexahedra=hexahedra,
-        wedges=np.zeros((0, 6), dtype=np.int64),
-        orientations=np.broadcast_to(frame, (m, 3, 3)),
-        skin_element=skin_element,
-        skin_face=skin_face,
-        profile_centroids=centroids,
-        profile_axes=np.broadcast_to(frame, (count + 1, 3, 3)),
-        profile_seeds=seeds,
-        report={"generator": "box_tow_mesh"},
-    )
+    return _straight_tow(name, role, nodes, hexahedra, skin_element, skin_face, frame, centroids, seeds,
+                         {"generator": "box_tow_mesh"})
 
 
 def skin_surface(mesh: TowMesh) -> TowSurface:
@@ -253,3 +227,23 @@ def skin_surface(mesh: TowMesh) -> TowSurface:
     axis = mesh.orientations[:, 0].mean(axis=0) if mesh.element_count else np.array([1.0, 0.0, 0.0])
     axis = axis / (np.linalg.norm(axis) or 1.0)
     return TowSurface(mesh.name, mesh.role, mesh.nodes[used], local.reshape(-1, 3), axis, source="skin_surface")
+
+
+def _straight_tow(name: str, role: str, nodes: np.ndarray, hexahedra: np.ndarray, skin_element: np.ndarray,
+                  skin_face: np.ndarray, frame: np.ndarray, centroids: np.ndarray, seeds: np.ndarray,
+                  report: dict) -> TowMesh:
+    """A hexahedral TowMesh of a straight tow: one material frame (3, 3) for every element and profile."""
+    return TowMesh(
+        name=name,
+        role=role,
+        nodes=nodes,
+        hexahedra=hexahedra,
+        wedges=np.zeros((0, 6), dtype=np.int64),
+        orientations=np.broadcast_to(frame, (len(hexahedra), 3, 3)),
+        skin_element=skin_element,
+        skin_face=skin_face,
+        profile_centroids=centroids,
+        profile_axes=np.broadcast_to(frame, (len(centroids), 3, 3)),
+        profile_seeds=seeds,
+        report=report,
+    )
