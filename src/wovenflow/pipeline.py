@@ -8,6 +8,13 @@ touch nodes read::
           (domain, neighbours)   (+ neighbours' surfaces)                         (+ neighbours' meshes)  (+ neighbours')
     all mesh_depenetrate + domain ─► matrix ─► assembly (+ all touch) ─► export
 
+With ``matrix.blocks`` other than ``[1, 1, 1]`` (box domains), the matrix is meshed block by block::
+
+    mesh_depenetrate of the tows reaching into block b + domain ─► matrix_block[b] ─┐
+    all matrix_block + all mesh_depenetrate + domain ──────────────────────────────► matrix (the join)
+
+so the blocks run in parallel and a change to one tow reruns only the blocks it reaches into.
+
 Each node reads only its slice of the workflow, so changing ``matrix.edge_length`` reruns matrix,
 assembly and export; changing ``tows.perimeter_seeds`` reruns ``tow_mesh`` and below; changing one tow's
 file reruns that tow's chain and its neighbours' contact nodes.
@@ -19,8 +26,12 @@ import fnmatch
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 from wovenflow.config.models import Workflow
+from wovenflow.data.boxes import block_boxes, boxes_overlap
 from wovenflow.data.neighbours import NeighbourGraph
+from wovenflow.errors import InputError
 from wovenflow.geometry.sources import TowSource, plan_tow_sources
 from wovenflow.graphspec import NodeRequest, StageSpec
 
@@ -33,6 +44,8 @@ _T = "wovenflow.pipeline_tasks"
 _COMMON = ("wovenflow.data", "wovenflow.tolerances", "wovenflow.pipeline_tasks")
 _GEOMETRY = ("wovenflow.geometry", "wovenflow.engines.manifold", "wovenflow.engines.winding", *_COMMON)
 _TOWS = ("wovenflow.tows", "wovenflow.engines.winding", *_COMMON)
+_MATRIX = ("wovenflow.matrix", "wovenflow.engines", *_COMMON)
+_MATRIX_ENGINES = ("pytetwild", "manifold3d", "libigl", "trimesh", "numpy")
 _CONTACT = ("wovenflow.contact", "wovenflow.engines.manifold", "wovenflow.engines.winding", *_COMMON)
 
 STAGES: dict[str, StageSpec] = {
@@ -46,7 +59,8 @@ STAGES: dict[str, StageSpec] = {
         StageSpec("tow_mesh", 1, _TOWS, ("trimesh", "numpy", "scipy", "libigl"), f"{_T}:run_tow_mesh"),
         StageSpec("mesh_depenetrate", 1, _CONTACT, ("trimesh", "libigl", "manifold3d", "numpy", "scipy"), f"{_T}:run_mesh_depenetrate"),
         StageSpec("touch", 1, _CONTACT, ("trimesh", "libigl", "manifold3d", "numpy", "scipy"), f"{_T}:run_touch"),
-        StageSpec("matrix", 1, ("wovenflow.matrix", "wovenflow.engines", *_COMMON), ("pytetwild", "manifold3d", "libigl", "trimesh", "numpy"), f"{_T}:run_matrix", per_tow=False),
+        StageSpec("matrix_block", 1, _MATRIX, _MATRIX_ENGINES, f"{_T}:run_matrix_block", per_tow=False),
+        StageSpec("matrix", 1, _MATRIX, _MATRIX_ENGINES, f"{_T}:run_matrix", per_tow=False),
         StageSpec("assembly", 1, ("wovenflow.assembly", *_COMMON), ("numpy",), f"{_T}:run_assembly", per_tow=False),
         StageSpec("export", 1, ("wovenflow.export", *_COMMON), ("numpy", "meshio", "matplotlib"), f"{_T}:run_export", per_tow=False),
     ]
@@ -111,9 +125,36 @@ def geometry_requests(workflow: Workflow, base_dir: Path, sources: list[TowSourc
             STAGES["neighbours"],
             "neighbours",
             {"grow": workflow.contact.critical_distance + workflow.contact.min_gap},
-            {"tows": tuple(f"tow_surface[{s.name}]" for s in sources)},
+            {"tows": tuple(f"tow_surface[{s.name}]" for s in sources), "domain": ("domain",)},
         )
     )
+    return requests
+
+
+def _matrix_requests(
+    workflow: Workflow, neighbours: NeighbourGraph, matrix_params: dict[str, Any], final_meshes: tuple[str, ...]
+) -> list[NodeRequest]:
+    """The ``matrix`` node, preceded by one ``matrix_block`` node per block when the domain is split."""
+    counts = tuple(int(c) for c in workflow.matrix.blocks)
+    whole = {"tows": final_meshes, "domain": ("domain",)}
+    if counts == (1, 1, 1):
+        single = {k: v for k, v in matrix_params.items() if k != "blocks"}  # keys as before blocks existed
+        return [NodeRequest(STAGES["matrix"], "matrix", single, whole)]
+    if not neighbours.domain_is_box or not len(neighbours.bounds):
+        raise InputError(f"matrix.blocks {list(counts)} needs a box domain", field="matrix.blocks")
+    # a tow takes part in a block when its surface box reaches into the block grown by twice the critical
+    # distance (the swept mesh lies on the surface and de-penetration moves nodes inwards); the join
+    # checks the final meshes against this
+    grow = 2.0 * workflow.contact.critical_distance + workflow.contact.min_gap
+    requests, labels = [], []
+    for index, box in enumerate(block_boxes(neighbours.domain_bounds, counts)):
+        reach = boxes_overlap(neighbours.bounds, box[None] + np.array([[-grow], [grow]]))
+        members = tuple(final_meshes[i] for i in np.flatnonzero(reach))
+        label = f"matrix_block[{index}]"
+        params = {**matrix_params, "block": index}
+        requests.append(NodeRequest(STAGES["matrix_block"], label, params, {"tows": members, "domain": ("domain",)}))
+        labels.append(label)
+    requests.append(NodeRequest(STAGES["matrix"], "matrix", matrix_params, {**whole, "blocks": tuple(labels)}))
     return requests
 
 
@@ -160,7 +201,7 @@ def model_requests(workflow: Workflow, neighbours: NeighbourGraph) -> list[NodeR
     final_meshes = tuple(f"mesh_depenetrate[{n}]" for n in neighbours.names)
     matrix_params = workflow.matrix.model_dump(mode="json")
     matrix_params.pop("max_elements")  # a guard checked before the run, not an input of the mesh
-    requests.append(NodeRequest(STAGES["matrix"], "matrix", matrix_params, {"tows": final_meshes, "domain": ("domain",)}))
+    requests += _matrix_requests(workflow, neighbours, matrix_params, final_meshes)
     assembly_params = {
         "materials": workflow.materials.model_dump(mode="json"),
         "assembly": workflow.assembly.model_dump(mode="json"),

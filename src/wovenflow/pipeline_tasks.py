@@ -52,7 +52,8 @@ def run_neighbours(inputs: Inputs, params: Mapping[str, Any], context: Context) 
     """Neighbour graph of the tow surfaces."""
     from wovenflow.geometry.neighbours import neighbour_graph
 
-    return neighbour_graph(inputs["tows"], float(params["grow"]))
+    domain = inputs["domain"][0] if inputs.get("domain") else None
+    return neighbour_graph(inputs["tows"], float(params["grow"]), domain)
 
 
 def run_surface_depenetrate(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
@@ -97,8 +98,19 @@ def run_touch(inputs: Inputs, params: Mapping[str, Any], context: Context) -> An
     return dataclasses.replace(touch, report={**touch.report, "touch": record})
 
 
+def run_matrix_block(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Matrix mesh of one block of a box domain, around the tows that reach into it."""
+    from wovenflow.matrix.blocks import block_matrix_mesh
+
+    return block_matrix_mesh(inputs["tows"], inputs["domain"][0], params, Path(context["scratch_dir"]))
+
+
 def run_matrix(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
-    """Matrix tetrahedral mesh around all tows."""
+    """Matrix tetrahedral mesh around all tows (or the join of the block meshes)."""
+    if inputs.get("blocks"):
+        from wovenflow.matrix.blocks import join_blocks
+
+        return join_blocks(inputs["blocks"], inputs["tows"], inputs["domain"][0], params)
     from wovenflow.matrix.build import matrix_mesh
 
     return matrix_mesh(inputs["tows"], inputs["domain"][0], params, Path(context["scratch_dir"]))

@@ -16,7 +16,7 @@ import numpy as np
 from wovenflow.assembly.boundary import face_nodes, load_sides, pins
 from wovenflow.assembly.cohesive import cohesive_patch
 from wovenflow.assembly.skins import TowSkin, tow_skin
-from wovenflow.assembly.ties import ccx_ties, cohesive_master
+from wovenflow.assembly.ties import block_ties, ccx_ties, cohesive_master
 from wovenflow.data import DomainSurface, MatrixMesh, TowMesh, TowTouch
 from wovenflow.data.arrays import ragged_join
 from wovenflow.data.model import PART_COHESIVE, PART_MATRIX, PART_TOW, AssembledModel
@@ -125,6 +125,8 @@ def assemble(
             if not exact:
                 warnings.append(f"{names[partner]} does not list {names[skin.tow]} as touching; whole skin is master")
             ties.append((skin.tow, partner, patch.outer_nodes, elements, faces))
+    # the blocks of a matrix meshed block by block are tied at their shared faces
+    ties += [t[:5] for t in block_ties(matrix)]
     if n_wedge:
         edge = points[wedges[:, 3]] - points[wedges[:, 0]]
         edge /= np.linalg.norm(edge, axis=1, keepdims=True)
@@ -187,7 +189,7 @@ def assemble(
     report = {
         "nodes": len(all_points), "tets": n_tets, "hexahedra": n_hex, "wedges": n_wedge,
         "coh8": int(sum(len(c) for c in coh8)), "coh6": int(sum(len(c) for c in coh6)),
-        "ties": len(ties), "ccx_ties": len(cc), "outer_nodes": n_outer,
+        "ties": len(ties), "ccx_ties": len(cc), "outer_nodes": n_outer, "block_ties": len(matrix.interface_pairs),
         "skin_faces_on_boundary": int(sum(int(s.on_boundary.sum()) for s in skins)),
         "warnings": warnings, "seconds": round(time.perf_counter() - start, 3),
     }

@@ -21,7 +21,7 @@ from wovenflow.assembly.skins import TowSkin
 from wovenflow.data import MatrixMesh
 from wovenflow.data.elements import TET4_FACES, TET10_EDGES
 
-__all__ = ["Tie", "ccx_ties", "cohesive_master", "mean_edge"]
+__all__ = ["Tie", "block_ties", "ccx_ties", "cohesive_master", "mean_edge"]
 
 #: (tow, partner, slave nodes, master elements, master faces, slave_is_tow)
 Tie = tuple[int, int, np.ndarray, np.ndarray, np.ndarray, int]
@@ -73,9 +73,27 @@ def cohesive_master(skins: Sequence[TowSkin], tow: int, partner: int, matrix: Ma
     return other.element[rows], other.face[rows], exact
 
 
+def block_ties(matrix: MatrixMesh) -> list[Tie]:
+    """Ties between the blocks of a matrix meshed block by block (tow and partner -1: matrix / matrix).
+
+    Slave: every node (corners and midsides) of the faces of the finer interface side; master: the
+    faces of the other side. Matrix nodes and tets come first in the model's numbering, so the ids need
+    no offset.
+    """
+    ties: list[Tie] = []
+    for slave_side, master_side in matrix.interfaces():
+        elements, faces = matrix.boundary(slave_side)
+        tets = matrix.tets[elements]
+        nodes = np.concatenate([np.take_along_axis(tets, TET4_FACES[faces], axis=1),
+                                np.take_along_axis(tets, TET10_FACE_MIDS[faces], axis=1)], axis=1)
+        m_elements, m_faces = matrix.boundary(master_side)
+        ties.append((-1, -1, np.unique(nodes), m_elements.astype(np.int64), m_faces.astype(np.int64), 0))
+    return ties
+
+
 def ccx_ties(skins: Sequence[TowSkin], matrix: MatrixMesh, names: Sequence[str], points: np.ndarray) -> list[Tie]:
-    """Ties of the cohesive-free deck (tow/tow pairs first, then tow/matrix), each node slave once."""
-    raw: list[Tie] = []
+    """Ties of the cohesive-free deck (matrix blocks, tow/tow pairs, then tow/matrix), each node slave once."""
+    raw: list[Tie] = list(block_ties(matrix))
     for skin in skins:
         for partner in sorted({int(p) for p in skin.partner[~skin.on_boundary] if p > skin.tow}):
             other = skins[partner]

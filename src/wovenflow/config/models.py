@@ -152,6 +152,11 @@ class MatrixConfig(_Frozen):
         description="Refuse a run whose matrix would have more tetrahedra than this, estimated from the domain "
         "volume and edge_length before any tow is meshed (the estimate is a lower bound)",
     )
+    blocks: tuple[PositiveInt, PositiveInt, PositiveInt] = Field(
+        (1, 1, 1),
+        description="Split a box domain into nx, ny, nz blocks, each meshed by its own task (in parallel) and "
+        "tied to its neighbours at the shared faces; [1, 1, 1] meshes the domain in one piece",
+    )
     skin_simplify: float = Field(
         0.0, ge=0.0, le=1.0,
         description="Coarsen the tow skins given to TetWild within this fraction of the envelope, volume kept (0 = off)",

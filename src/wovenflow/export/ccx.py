@@ -19,7 +19,7 @@ import numpy as np
 
 from wovenflow.data.model import PART_COHESIVE, AssembledModel
 from wovenflow.export.abaqus import node_ids, safe_name, write_nodes, write_set, write_surface
-from wovenflow.export.common import boundary_cards, boundary_sets, orientation_cards, solid_elements, tow_set
+from wovenflow.export.common import boundary_cards, boundary_sets, orientation_cards, solid_elements, tie_label, tow_set
 from wovenflow.export.explicit import tow_thickness
 from wovenflow.export.materials import engineering_constants
 
@@ -67,7 +67,7 @@ def ccx_deck(model: AssembledModel, materials: Mapping[str, Any], analysis: Mapp
         ties.append(write_set("*Nset", name + "_SLAVE", node_ids(slaves)))
         ties.append(f"*Surface, type=NODE, name={name}_S\n{name}_SLAVE\n")
         ties.append(write_surface(name + "_M", elements, faces))
-        label = f"{model.tow_names[tow]} / {'matrix' if partner < 0 else model.tow_names[partner]}"
+        label = tie_label(model, tow, partner)
         ties.append(f"** tie {k + 1}: {label}\n*Tie, name={name}, adjust=NO, position tolerance={tol:.6g}\n{name}_S, {name}_M\n")
     deck = [
         "*Heading\nwovenflow linear-elastic check (CalculiX 2.20): no cohesive layer, tows tied directly\n",

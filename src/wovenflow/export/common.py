@@ -22,6 +22,12 @@ def tow_set(model: AssembledModel, tow: int) -> str:
     return safe_name(model.tow_names[tow], "TOW_")
 
 
+def tie_label(model: AssembledModel, tow: int, partner: int) -> str:
+    """Comment label of a tie: ``warp_0 / matrix``, ``warp_0 / weft_1`` or ``matrix / matrix`` (blocks)."""
+    first = "matrix" if tow < 0 else model.tow_names[tow]
+    return f"{first} / {'matrix' if partner < 0 else model.tow_names[partner]}"
+
+
 def cohesive_name(model: AssembledModel, tow: int, partner: int) -> str:
     """Element set name of a cohesive patch (``COH_<tow>__MATRIX`` or ``COH_<tow>__<partner>``)."""
     other = "MATRIX" if partner < 0 else model.tow_names[partner]

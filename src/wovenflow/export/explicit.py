@@ -29,6 +29,7 @@ from wovenflow.export.common import (
     cohesive_name,
     orientation_cards,
     solid_elements,
+    tie_label,
     tow_set,
 )
 from wovenflow.export.materials import (
@@ -127,7 +128,7 @@ def _ties(model: AssembledModel) -> str:
         parts.append(write_set("*Nset", name + "_SLAVE", node_ids(slaves)))
         parts.append(f"*Surface, type=NODE, name={name}_S\n{name}_SLAVE, 1.\n")
         parts.append(write_surface(name + "_M", elements, faces))
-        label = f"{model.tow_names[tow]} / {'matrix' if partner < 0 else model.tow_names[partner]}"
+        label = tie_label(model, tow, partner)
         parts.append(f"** tie {k + 1}: {label}\n*Tie, name={name}, adjust=NO, position tolerance={tol:.6g}\n{name}_S, {name}_M\n")
     return "".join(parts)
 

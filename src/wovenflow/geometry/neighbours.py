@@ -11,7 +11,7 @@ from collections.abc import Sequence
 import numpy as np
 
 from wovenflow.data.neighbours import NeighbourGraph
-from wovenflow.data.surfaces import TowSurface
+from wovenflow.data.surfaces import DomainSurface, TowSurface
 
 __all__ = ["box_pairs", "neighbour_graph"]
 
@@ -52,7 +52,7 @@ def box_pairs(boxes: np.ndarray) -> np.ndarray:
     return np.unique(pairs, axis=0).astype(np.int64)
 
 
-def neighbour_graph(tows: Sequence[TowSurface], grow: float) -> NeighbourGraph:
+def neighbour_graph(tows: Sequence[TowSurface], grow: float, domain: DomainSurface | None = None) -> NeighbourGraph:
     """Pairs of tows whose bounding boxes grown by ``grow`` (each side, workflow unit) overlap.
 
     Parameters
@@ -62,19 +62,23 @@ def neighbour_graph(tows: Sequence[TowSurface], grow: float) -> NeighbourGraph:
     grow : float
         Contact critical distance; every box grows by ``grow`` on each side (so two tows pair when
         their boxes are at most ``2 grow`` apart: generous, a missed pair would be a wrong model).
+    domain : DomainSurface, optional
+        Its bounds are kept in the graph (the matrix blocks are planned from them).
 
     Returns
     -------
     NeighbourGraph
-        ``report`` holds ``grow``, ``tows``, ``pairs`` and the mean degree.
+        ``report`` holds ``grow``, ``tows``, ``pairs`` and the mean degree; ``bounds`` the tow boxes.
 
     """
     if grow < 0:
         raise ValueError(f"grow must be non-negative, got {grow}")
-    boxes = np.array([t.bounds for t in tows]).reshape(-1, 2, 3)
-    boxes = boxes + np.array([-grow, grow])[None, :, None]
+    bounds = np.array([t.bounds for t in tows], dtype=np.float64).reshape(-1, 2, 3)
+    boxes = bounds + np.array([-grow, grow])[None, :, None]
     pairs = box_pairs(boxes)
     n = len(tows)
     report = {"grow": float(grow), "tows": n, "pairs": len(pairs),
               "mean_degree": float(2 * len(pairs) / n) if n else 0.0}
-    return NeighbourGraph(tuple(t.name for t in tows), pairs, report)
+    domain_bounds = np.zeros((0, 3)) if domain is None else domain.bounds
+    return NeighbourGraph(tuple(t.name for t in tows), pairs, report, bounds, domain_bounds,
+                          domain is not None and domain.is_box)

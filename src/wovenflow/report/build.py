@@ -152,9 +152,10 @@ def _matrix(inputs: ReportInputs, quality: dict[str, np.ndarray]) -> dict[str, A
 def _classes(partner: np.ndarray, owner: np.ndarray, roles: tuple[str, ...]) -> dict[str, Any]:
     by_roles: dict[str, int] = {}
     for t, p in zip(owner.tolist(), partner.tolist(), strict=True):
-        label = f"{roles[t]}/" + ("matrix" if p < 0 else roles[p])
+        label = ("matrix" if t < 0 else roles[t]) + "/" + ("matrix" if p < 0 else roles[p])
         by_roles[label] = by_roles.get(label, 0) + 1
-    return {"tow_matrix": int((partner < 0).sum()), "tow_tow": int((partner >= 0).sum()), "by_roles": dict(sorted(by_roles.items()))}
+    return {"tow_matrix": int(((partner < 0) & (owner >= 0)).sum()), "tow_tow": int((partner >= 0).sum()),
+            "matrix_matrix": int((owner < 0).sum()), "by_roles": dict(sorted(by_roles.items()))}
 
 
 def _assembly(model: AssembledModel) -> dict[str, Any]:

@@ -190,8 +190,8 @@ def matrix_cut_picture(model: AssembledModel, tow: int = 0) -> bytes:
         faces, rows = _boundary_faces(corners[kept])
         colors = np.tile((0.90, 0.85, 0.74), (len(faces), 1))
         cavity = np.zeros(4 * len(model.tets), dtype=bool)  # matrix faces tied to a tow: the cavity walls
-        for _tow, partner, _slaves, elements, local in model.ties():
-            if partner < 0:
+        for tie_tow, partner, _slaves, elements, local in model.ties():
+            if partner < 0 <= tie_tow:
                 inside = elements < len(model.tets)
                 cavity[4 * elements[inside] + local[inside]] = True
         colors[cavity[4 * kept[rows // 4] + rows % 4]] = (0.55, 0.70, 0.88)

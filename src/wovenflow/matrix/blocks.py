@@ -1,0 +1,298 @@
+"""The matrix of a box domain meshed block by block, and the join of the block meshes.
+
+fTetWild's time grows with the tow surface it must track and it works on one core, so a large unit cell
+is split into ``nx * ny * nz`` blocks (:func:`wovenflow.data.boxes.block_boxes`), each meshed by its own
+task: :func:`block_matrix_mesh` runs the one-piece mesher (:func:`wovenflow.matrix.build.matrix_mesh`)
+on the block box and the tows that reach into it, with the envelope kept at the same absolute size as for
+the whole domain. :func:`join_blocks` stacks the block meshes into one :class:`MatrixMesh`. The blocks'
+meshes do not match on the faces they share, so those faces become pairs of interface sides
+(``interface_pairs``) that the assembly ties, the finer side slave.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from time import perf_counter
+from typing import Any
+
+import numpy as np
+
+from wovenflow.data.arrays import ragged_join
+from wovenflow.data.boxes import block_boxes, block_grid_index
+from wovenflow.data.matrix import MatrixMesh
+from wovenflow.data.surfaces import DomainSurface
+from wovenflow.data.towmesh import TowMesh
+from wovenflow.engines.manifold import intersect_meshes
+from wovenflow.errors import GeometryError, InputError
+from wovenflow.matrix.build import matrix_mesh
+from wovenflow.matrix.faces import BOX_SIDES
+from wovenflow.matrix.quality import quality_report
+from wovenflow.matrix.skins import tow_skin
+
+__all__ = ["block_matrix_mesh", "interface_side", "join_blocks"]
+
+#: Report entries of each block kept in the joined report's ``blocks`` list.
+_BLOCK_KEYS = ("tets", "nodes", "input_triangles", "tetwild_tets", "time_tetwild_s", "time_total_s", "matrix_volume",
+               "cavity_volume_error", "radius_ratio_min", "min_dihedral_deg")
+
+
+def _counts(params: Mapping[str, Any]) -> tuple[int, int, int]:
+    counts = tuple(int(c) for c in params["blocks"])
+    if len(counts) != 3 or min(counts) < 1:
+        raise InputError(f"blocks must be three integers >= 1, got {params['blocks']!r}", field="matrix.blocks")
+    return counts  # type: ignore[return-value]
+
+
+def _box_of(domain: DomainSurface, params: Mapping[str, Any]) -> tuple[np.ndarray, tuple[int, int, int]]:
+    if not domain.is_box:
+        raise InputError("matrix.blocks needs a box domain", field="matrix.blocks")
+    counts = _counts(params)
+    return block_boxes(domain.box, counts), counts
+
+
+def _reaches_into(tow: TowMesh, box: np.ndarray, tol: float) -> bool:
+    """True when the tow's nodes span a box that overlaps ``box`` by more than ``tol`` on every axis."""
+    lo, hi = tow.nodes.min(axis=0), tow.nodes.max(axis=0)
+    return bool(np.all(np.minimum(hi, box[1]) - np.maximum(lo, box[0]) > tol))
+
+
+def block_matrix_mesh(
+    tows: Sequence[TowMesh], domain: DomainSurface, params: Mapping[str, Any], scratch_dir: Path
+) -> MatrixMesh:
+    """Mesh the matrix of one block of a box domain.
+
+    Parameters
+    ----------
+    tows : sequence of TowMesh
+        The tows that may reach into the block (a superset is fine: tows whose skin misses the block are
+        left out).
+    domain : DomainSurface
+        The whole (box) domain.
+    params : mapping
+        The ``matrix`` config slice (see :func:`wovenflow.matrix.build.matrix_mesh`) with ``blocks``
+        (``[nx, ny, nz]``) and ``block`` (flat index, x fastest). ``epsilon`` stays relative to the whole
+        domain's diagonal, so the envelope is the same absolute size in every block.
+    scratch_dir : Path
+        Parent of fTetWild's temporary directories.
+
+    Returns
+    -------
+    MatrixMesh
+        The block's mesh: cavities of the tows inside it, boundary sides ``x-`` ... ``z+`` of the block
+        box; ``report["block"]`` and ``report["block_box"]`` say which block it is.
+
+    """
+    boxes, counts = _box_of(domain, params)
+    index = int(params["block"])
+    if not 0 <= index < len(boxes):
+        raise InputError(f"block {index} is outside the {counts} grid", field="matrix.block")
+    box = boxes[index]
+    block = DomainSurface.from_box(box[0], box[1], source=f"matrix block {index}")
+    tol = 1e-9 * float(np.linalg.norm(np.ptp(domain.bounds, axis=0)))
+    inside = []
+    for tow in tows:
+        if not _reaches_into(tow, box, tol):
+            continue
+        try:
+            clipped = intersect_meshes(tow_skin(tow), (block.vertices, block.faces), what=f"tow {tow.name} skin")
+        except GeometryError as exc:
+            raise GeometryError(f"cannot clip the tow skin to matrix block {index}: {exc}", tow=tow.name) from exc
+        if len(clipped[1]):
+            inside.append(tow)
+    scale = float(np.linalg.norm(np.ptp(domain.bounds, axis=0))) / float(np.linalg.norm(box[1] - box[0]))
+    local = {k: v for k, v in params.items() if k not in ("blocks", "block")}
+    local["epsilon"] = float(params["epsilon"]) * scale
+    mesh = matrix_mesh(inside, block, local, scratch_dir)
+    report = {**mesh.report, "block": index, "block_grid": list(np.unravel_index(index, counts[::-1])[::-1]),
+              "block_box": box.tolist()}
+    return MatrixMesh(
+        mesh.nodes, mesh.tets, mesh.cavity_tows, mesh.cavity_element, mesh.cavity_face, mesh.cavity_offsets,
+        mesh.boundary_sides, mesh.boundary_element, mesh.boundary_face, mesh.boundary_offsets,
+        mesh.tow_region_tets, mesh.tow_region_id, report,
+    )
+
+
+def interface_side(block: int, side: str) -> str:
+    """Name of the interface side ``side`` (``x+`` ...) of block ``block`` in a joined mesh."""
+    return f"block{block}:{side}"
+
+
+def _neighbour(ijk: tuple[int, int, int], side: str, counts: Sequence[int]) -> int | None:
+    """Flat index of the block across ``side`` of block ``ijk``; None on the domain boundary."""
+    axis = "xyz".index(side[0])
+    step = 1 if side[1] == "+" else -1
+    other = list(ijk)
+    other[axis] += step
+    if not 0 <= other[axis] < counts[axis]:
+        return None
+    return block_grid_index(other, counts)
+
+
+def join_blocks(
+    blocks: Sequence[MatrixMesh], tows: Sequence[TowMesh], domain: DomainSurface, params: Mapping[str, Any]
+) -> MatrixMesh:
+    """Stack the block meshes of a box domain into one matrix mesh with tied interfaces.
+
+    Parameters
+    ----------
+    blocks : sequence of MatrixMesh
+        From :func:`block_matrix_mesh`, in block order (x fastest).
+    tows : sequence of TowMesh
+        All tows (the final meshes), in pipeline order: the cavities follow this order, and every tow
+        with a node inside a block must have been meshed with that block.
+    domain : DomainSurface
+        The whole box domain.
+    params : mapping
+        The ``matrix`` config slice (``blocks`` is read).
+
+    Returns
+    -------
+    MatrixMesh
+        Nodes and tets of all blocks (block by block, not merged: the block meshes do not match on
+        their shared faces); cavities per tow over all blocks; boundary sides ``x-`` ... ``z+`` of the
+        domain followed by the interface sides ``block{b}:{side}``; ``interface_pairs`` (slave, master)
+        with the side of more faces (the finer) as slave; ``block_of_tet``.
+
+    Raises
+    ------
+    GeometryError
+        A tow reaches into a block that was meshed without it (its de-penetrated mesh moved past the
+        margin the blocks were planned with).
+
+    """
+    start = perf_counter()
+    boxes, counts = _box_of(domain, params)
+    if len(blocks) != len(boxes):
+        raise InputError(f"{len(blocks)} block meshes for a grid of {len(boxes)} blocks", field="matrix.blocks")
+    names = tuple(t.name for t in tows)
+    tol = 1e-9 * float(np.linalg.norm(np.ptp(domain.bounds, axis=0)))
+    for b, (mesh, box) in enumerate(zip(blocks, boxes, strict=True)):
+        if int(mesh.report.get("block", b)) != b:
+            raise InputError(f"block meshes out of order: position {b} holds block {mesh.report.get('block')}")
+        for tow in tows:
+            if tow.name in mesh.cavity_tows:
+                continue
+            strictly = np.all((tow.nodes > box[0] + tol) & (tow.nodes < box[1] - tol), axis=1)
+            if strictly.any():
+                raise GeometryError(
+                    f"{int(strictly.sum())} nodes lie inside matrix block {b}, which was meshed without this tow "
+                    "(rerun: the blocks are planned from the input surfaces)", tow=tow.name,
+                )
+    node_start = np.concatenate([[0], np.cumsum([len(m.nodes) for m in blocks])]).astype(np.int64)
+    tet_start = np.concatenate([[0], np.cumsum([len(m.tets) for m in blocks])]).astype(np.int64)
+    nodes = np.concatenate([m.nodes for m in blocks])
+    tets = np.concatenate([m.tets + node_start[b] for b, m in enumerate(blocks)])
+    block_of_tet = np.repeat(np.arange(len(blocks), dtype=np.int64), [len(m.tets) for m in blocks])
+
+    cav_e: list[np.ndarray] = []
+    cav_f: list[np.ndarray] = []
+    for name in names:
+        es, fs = [np.zeros(0, np.int64)], [np.zeros(0, np.int64)]
+        for b, mesh in enumerate(blocks):
+            if name in mesh.cavity_tows:
+                e, f = mesh.cavity(name)
+                es.append(e + tet_start[b])
+                fs.append(f)
+        cav_e.append(np.concatenate(es))
+        cav_f.append(np.concatenate(fs))
+    cavity_element, cavity_offsets = ragged_join(cav_e, np.int64)
+    cavity_face, _ = ragged_join(cav_f, np.int64)
+
+    outer: dict[str, tuple[list[np.ndarray], list[np.ndarray]]] = {s: ([], []) for s in BOX_SIDES}
+    inner_names: list[str] = []
+    inner_e: list[np.ndarray] = []
+    inner_f: list[np.ndarray] = []
+    for b, mesh in enumerate(blocks):
+        ijk = tuple(int(v) for v in np.unravel_index(b, counts[::-1])[::-1])
+        for side in BOX_SIDES:
+            e, f = mesh.boundary(side) if side in mesh.boundary_sides else (np.zeros(0, np.int64), np.zeros(0, np.int64))
+            if _neighbour(ijk, side, counts) is None:  # type: ignore[arg-type]
+                outer[side][0].append(e + tet_start[b])
+                outer[side][1].append(f)
+            else:
+                inner_names.append(interface_side(b, side))
+                inner_e.append(e + tet_start[b])
+                inner_f.append(f)
+    sides = BOX_SIDES + tuple(inner_names)
+    groups_e = [np.concatenate([np.zeros(0, np.int64), *outer[s][0]]) for s in BOX_SIDES] + inner_e
+    groups_f = [np.concatenate([np.zeros(0, np.int64), *outer[s][1]]) for s in BOX_SIDES] + inner_f
+    boundary_element, boundary_offsets = ragged_join(groups_e, np.int64)
+    boundary_face, _ = ragged_join(groups_f, np.int64)
+    side_index = {s: i for i, s in enumerate(sides)}
+    pairs = []
+    empty_interfaces = []
+    for b in range(len(blocks)):
+        ijk = tuple(int(v) for v in np.unravel_index(b, counts[::-1])[::-1])
+        for side in ("x+", "y+", "z+"):
+            other = _neighbour(ijk, side, counts)  # type: ignore[arg-type]
+            if other is None:
+                continue
+            mine, theirs = side_index[interface_side(b, side)], side_index[interface_side(other, side[0] + "-")]
+            n_mine, n_theirs = len(groups_e[mine]), len(groups_e[theirs])
+            if not n_mine or not n_theirs:
+                if n_mine or n_theirs:  # matrix on one side only: the tows fill the other (cannot be tied)
+                    empty_interfaces.append(f"block {b} {side}")
+                continue
+            pairs.append((mine, theirs) if n_mine >= n_theirs else (theirs, mine))
+
+    tow_region_tets, tow_region_id = [np.zeros((0, 10), np.int64)], [np.zeros(0, np.int64)]
+    for b, mesh in enumerate(blocks):
+        if len(mesh.tow_region_tets):
+            tow_region_tets.append(mesh.tow_region_tets + node_start[b])
+            tow_region_id.append(np.array([names.index(mesh.cavity_tows[i]) for i in mesh.tow_region_id], dtype=np.int64))
+
+    reports = [m.report for m in blocks]
+    tow_volumes = {n: float(sum(r.get("tow_volumes", {}).get(n, 0.0) for r in reports)) for n in names}
+    matrix_volume = float(sum(float(r.get("matrix_volume", 0.0)) for r in reports))
+    domain_volume = domain.volume
+    total_tow = sum(tow_volumes.values())
+
+    def summed(key: str) -> dict[str, float]:
+        return {n: float(sum(r.get(key, {}).get(n, 0.0) for r in reports)) for n in names}
+
+    report: dict[str, Any] = {
+        **quality_report(nodes, tets),
+        "engine": reports[0].get("engine") if reports else None,
+        "route": "blocks",
+        "blocks": [{"block": b, "box": r.get("block_box"), "tows": len(m.cavity_tows),
+                    **{k: r[k] for k in _BLOCK_KEYS if k in r and not isinstance(r[k], dict)}}
+                   for b, (m, r) in enumerate(zip(blocks, reports, strict=True))],
+        "block_grid": list(counts),
+        "interfaces": len(pairs),
+        "interface_faces": int(sum(len(groups_e[a]) + len(groups_e[b]) for a, b in pairs)),
+        "interfaces_without_matrix": empty_interfaces,
+        "nodes": len(nodes),
+        "matrix_volume": matrix_volume,
+        "tow_volumes": tow_volumes,
+        "domain_volume": domain_volume,
+        "volume_balance": (matrix_volume + total_tow - domain_volume) / domain_volume,
+        "cavity_volume_error": (domain_volume - matrix_volume - total_tow) / max(total_tow, 1e-300),
+        "cavity_area": summed("cavity_area"),
+        "clipped_skin_area": summed("clipped_skin_area"),
+        "skin_triangles": int(sum(int(r.get("skin_triangles", 0)) for r in reports)),
+        "input_triangles": int(sum(int(r.get("input_triangles", 0)) for r in reports)),
+        "tetwild_tets": int(sum(int(r.get("tetwild_tets", 0)) for r in reports)),
+        "time_tetwild_s": float(sum(float(r.get("time_tetwild_s", 0.0)) for r in reports)),
+        "time_blocks_s": float(sum(float(r.get("time_total_s", 0.0)) for r in reports)),
+        "time_slowest_block_s": float(max((float(r.get("time_total_s", 0.0)) for r in reports), default=0.0)),
+        "time_join_s": perf_counter() - start,
+    }
+    report["time_total_s"] = report["time_blocks_s"] + report["time_join_s"]
+    return MatrixMesh(
+        nodes=nodes,
+        tets=tets,
+        cavity_tows=names,
+        cavity_element=cavity_element,
+        cavity_face=cavity_face,
+        cavity_offsets=cavity_offsets,
+        boundary_sides=sides,
+        boundary_element=boundary_element,
+        boundary_face=boundary_face,
+        boundary_offsets=boundary_offsets,
+        tow_region_tets=np.concatenate(tow_region_tets),
+        tow_region_id=np.concatenate(tow_region_id),
+        report=report,
+        interface_pairs=np.array(pairs, dtype=np.int64).reshape(-1, 2),
+        block_of_tet=block_of_tet,
+    )
