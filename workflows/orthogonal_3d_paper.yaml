@@ -16,3 +16,6 @@ matrix:
   # the envelope is relative to the domain diagonal (22.9 mm here): 1e-3 is 0.023 mm; 2e-3 made the
   # ~0.18 mm thin tow cavities about 7.8 % too big (measured on a quarter of the cell)
   epsilon: 1.0e-3
+  # 16 blocks of 5.04 x 2.56 mm, each meshed by its own task: fTetWild runs on one core and its time
+  # follows the tow surface it tracks, so the blocks spread the matrix over every worker
+  blocks: [4, 4, 1]
