@@ -28,7 +28,7 @@ from typing import Any
 
 import numpy as np
 
-from wovenflow.config.models import Workflow
+from wovenflow.config.models import BLOCK_EDGES_AUTO, Workflow
 from wovenflow.data.boxes import block_boxes, boxes_overlap
 from wovenflow.data.neighbours import NeighbourGraph
 from wovenflow.errors import InputError
@@ -135,7 +135,7 @@ def _matrix_requests(
     workflow: Workflow, neighbours: NeighbourGraph, matrix_params: dict[str, Any], final_meshes: tuple[str, ...]
 ) -> list[NodeRequest]:
     """The ``matrix`` node, preceded by one ``matrix_block`` node per block when the domain is split."""
-    counts = tuple(int(c) for c in workflow.matrix.blocks)
+    counts = block_counts(workflow, neighbours)
     whole = {"tows": final_meshes, "domain": ("domain",)}
     if counts == (1, 1, 1):
         single = {k: v for k, v in matrix_params.items() if k != "blocks"}  # keys as before blocks existed
@@ -151,11 +151,27 @@ def _matrix_requests(
         reach = boxes_overlap(neighbours.bounds, box[None] + np.array([[-grow], [grow]]))
         members = tuple(final_meshes[i] for i in np.flatnonzero(reach))
         label = f"matrix_block[{index}]"
-        params = {**matrix_params, "block": index}
+        params = {**matrix_params, "blocks": list(counts), "block": index}
         requests.append(NodeRequest(STAGES["matrix_block"], label, params, {"tows": members, "domain": ("domain",)}))
         labels.append(label)
-    requests.append(NodeRequest(STAGES["matrix"], "matrix", matrix_params, {**whole, "blocks": tuple(labels)}))
+    requests.append(NodeRequest(STAGES["matrix"], "matrix", {**matrix_params, "blocks": list(counts)}, {**whole, "blocks": tuple(labels)}))
     return requests
+
+
+def block_counts(workflow: Workflow, neighbours: NeighbourGraph) -> tuple[int, int, int]:
+    """The matrix block grid ``(nx, ny, nz)``.
+
+    ``matrix.blocks`` as given, or for ``auto`` one block per about ``BLOCK_EDGES_AUTO`` target edge
+    lengths along each axis of a box domain, ``(1, 1, 1)`` for any other domain.
+    """
+    blocks = workflow.matrix.blocks
+    if blocks != "auto":
+        return (int(blocks[0]), int(blocks[1]), int(blocks[2]))
+    if not neighbours.domain_is_box or neighbours.domain_bounds.shape != (2, 3):
+        return (1, 1, 1)
+    size = np.ptp(neighbours.domain_bounds, axis=0) / (BLOCK_EDGES_AUTO * workflow.matrix.edge_length)
+    n = np.maximum(1, np.round(size)).astype(int)
+    return (int(n[0]), int(n[1]), int(n[2]))
 
 
 def model_requests(workflow: Workflow, neighbours: NeighbourGraph) -> list[NodeRequest]:

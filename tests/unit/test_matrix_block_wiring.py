@@ -6,7 +6,7 @@ import pytest
 from wovenflow.config.models import Workflow
 from wovenflow.data.neighbours import NeighbourGraph
 from wovenflow.errors import InputError
-from wovenflow.pipeline import model_requests
+from wovenflow.pipeline import block_counts, model_requests
 
 DOMAIN = np.array([[0.0, 0.0, 0.0], [4.0, 2.0, 1.0]])
 # three tows along x at different y, one along y near x = 3.5
@@ -73,3 +73,14 @@ def test_a_tow_within_twice_the_critical_distance_of_a_block_is_read_by_it():
 def test_blocks_need_a_box_domain():
     with pytest.raises(InputError, match="box domain"):
         model_requests(_workflow([2, 1, 1]), _graph(is_box=False))
+
+
+@pytest.mark.parametrize("edge, counts", [(0.2, (1, 1, 1)), (0.08, (2, 1, 1)), (0.04, (4, 2, 1)), (0.02, (8, 4, 2))])
+def test_auto_blocks_are_about_25_edge_lengths_long(edge, counts):
+    wf = Workflow.model_validate({"name": "t", "geometry": {"source": "generator", "generator": {"kind": "plain_weave"}},
+                                  "matrix": {"edge_length": edge}})
+    assert wf.matrix.blocks == "auto"
+    assert block_counts(wf, _graph()) == counts
+    assert block_counts(wf, _graph(is_box=False)) == (1, 1, 1)
+    nodes = _by_label(model_requests(wf, _graph()))
+    assert sum(label.startswith("matrix_block[") for label in nodes) == (counts[0] * counts[1] * counts[2] if counts != (1, 1, 1) else 0)

@@ -132,6 +132,10 @@ class ContactConfig(_Frozen):
     )
 
 
+#: ``matrix.blocks: auto`` aims at blocks this many target edge lengths long.
+BLOCK_EDGES_AUTO = 25.0
+
+
 class MatrixConfig(_Frozen):
     """Matrix tetrahedral meshing (TetWild)."""
 
@@ -152,10 +156,11 @@ class MatrixConfig(_Frozen):
         description="Refuse a run whose matrix would have more tetrahedra than this, estimated from the domain "
         "volume and edge_length before any tow is meshed (the estimate is a lower bound)",
     )
-    blocks: tuple[PositiveInt, PositiveInt, PositiveInt] = Field(
-        (1, 1, 1),
+    blocks: Literal["auto"] | tuple[PositiveInt, PositiveInt, PositiveInt] = Field(
+        "auto",
         description="Split a box domain into nx, ny, nz blocks, each meshed by its own task (in parallel) and "
-        "tied to its neighbours at the shared faces; [1, 1, 1] meshes the domain in one piece",
+        "tied to its neighbours at the shared faces; [1, 1, 1] meshes the domain in one piece; auto: one block "
+        f"per about {BLOCK_EDGES_AUTO:g} x edge_length along each axis of a box domain (one piece otherwise)",
     )
     skin_simplify: float = Field(
         0.0, ge=0.0, le=1.0,
