@@ -24,9 +24,10 @@ from typing import Any
 
 import numpy as np
 
+from wovenflow.contact.crop import Crop, SkinProbe, crop_triangles, cropped_query
 from wovenflow.contact.crossing import crossing_edges
 from wovenflow.contact.inside import signed_distance_and_nearest
-from wovenflow.contact.skin import Skin
+from wovenflow.contact.skin import Skin, skin_part
 
 __all__ = ["PairResult", "boxes_overlap", "pair_displacements", "signed_distances"]
 
@@ -65,23 +66,62 @@ def signed_distances(
     return (sd, triangle) if nearest else sd
 
 
+class _CropFailed(Exception):
+    """A pair solve left the region its crop answers exactly: solve it on the whole skins."""
+
+
+@dataclass(frozen=True)
+class _Side:
+    """One skin of a pair solve: the whole skin, its crop to the pair's box, and the crop as a skin."""
+
+    full: Skin
+    crop: Crop
+    part: Skin
+    cropped: bool
+
+    def whole(self, current: np.ndarray) -> Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]]:
+        """The whole skin with the crop points at ``current`` (the rest never moves), on demand."""
+
+        def build() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            points = np.array(self.full.points)
+            points[self.crop.point_ids] = current
+            return points, self.full.triangles, self.crop.triangle_map
+
+        return build
+
+
+def _side(full: Skin, lo: np.ndarray, hi: np.ndarray, cropped: bool) -> _Side:
+    crop = crop_triangles(full.points, full.triangles, lo, hi)
+    return _Side(full, crop, skin_part(full, crop.point_ids, crop.triangles), cropped)
+
+
 def _shortfall(
     points: np.ndarray,
     parents: np.ndarray,
     weights: np.ndarray,
-    other: np.ndarray,
-    other_triangles: np.ndarray,
+    other: _Side,
+    other_points: np.ndarray,
+    other_bounds: tuple[np.ndarray, np.ndarray],
     reach: float,
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Signed distance (s,) of each sample to the other skin (``+inf`` out of reach), nearest triangle."""
+    """Signed distance (s,) of each sample to the other skin (``+inf`` out of reach), nearest triangle.
+
+    ``other_points`` are the other side's crop points now, ``other_bounds`` its whole skin's box now.
+    """
     samples = np.einsum("sk,skj->sj", weights, points[parents])
-    lo = other.min(axis=0) - reach
-    hi = other.max(axis=0) + reach
+    lo = other_bounds[0] - reach
+    hi = other_bounds[1] + reach
     near = np.flatnonzero(np.all((samples >= lo) & (samples <= hi), axis=1))
     sd = np.full(len(samples), np.inf)
     tri = np.full(len(samples), -1, dtype=np.int64)
     if len(near):
-        sd[near], tri[near] = signed_distances(samples[near], other, other_triangles, nearest=True)
+        distance, state, nearest = cropped_query(
+            samples[near], other_points, other.part.triangles, other.crop.lo, other.crop.hi, other.whole(other_points)
+        )
+        if np.any(nearest < 0):
+            raise _CropFailed
+        sd[near] = np.where(state == 1, -distance, distance)
+        tri[near] = nearest
     return sd, tri
 
 
@@ -148,20 +188,23 @@ def _crossings(
 
 
 class _Limits:
-    """Displacement limits of a skin's points, computed when a point first has to move."""
+    """Displacement limits of a side's crop points (from its whole skin), computed when first needed."""
 
-    def __init__(self, skin: Skin, other: Skin, reach: float) -> None:
-        self.skin = skin
-        self.values = np.full(len(skin.points), np.nan)
+    def __init__(self, side: _Side, other: Skin, reach: float) -> None:
+        self.side = side
+        self.values = np.full(len(side.part.points), np.nan)
         box = other.bounds
-        self.likely = np.all((skin.points >= box[0] - reach) & (skin.points <= box[1] + reach), axis=1)
+        points = side.part.points
+        self.likely = np.all((points >= box[0] - reach) & (points <= box[1] + reach), axis=1)
+        crop = (points, side.part.triangles, side.crop.lo, side.crop.hi) if side.cropped else None
+        self.probe = SkinProbe(side.full.points, side.full.triangles, crop)
 
     def _ensure(self, ids: np.ndarray) -> None:
         todo = ids[np.isnan(self.values[ids])]
         if len(todo):
             # one batch for every point near the other tow (each value depends on its point only)
             todo = np.union1d(todo, np.flatnonzero(self.likely & np.isnan(self.values)))
-            self.values[todo] = self.skin.limits(todo)
+            self.values[todo] = self.side.full.limits(self.side.crop.point_ids[todo], self.probe)
 
     def movable(self, moves: np.ndarray, ids: np.ndarray) -> np.ndarray:
         """(k,) bool: which of the points ``ids`` are still below their limit."""
@@ -173,12 +216,54 @@ class _Limits:
         return np.where(moves > 0, np.minimum(moves, self.values), moves)
 
 
-def _solve(x: Skin, y: Skin, target: float, overshoot: float, max_iterations: int) -> PairResult:
+def _pair_box(x: Skin, y: Skin, reach: float) -> tuple[np.ndarray, np.ndarray]:
+    """The crop box of a pair: the overlap of the two boxes grown by ``reach``, then by a margin.
+
+    The margin (the overlap's largest extent, two of the longest edges and ``reach``) keeps the
+    samples that can be short (all inside the grown overlap) and their parents well inside the crop.
+    """
+    bx, by = x.bounds, y.bounds
+    lo = np.maximum(bx[0], by[0]) - reach
+    hi = np.minimum(bx[1], by[1]) + reach
+    longest = max(_longest_edge(x), _longest_edge(y))
+    margin = float(np.maximum(hi - lo, 0.0).max()) + 2.0 * longest + reach
+    return lo - margin, hi + margin
+
+
+def _longest_edge(skin: Skin) -> float:
+    if len(skin.edges) == 0:
+        return 0.0
+    return float(np.linalg.norm(skin.points[skin.edges[:, 1]] - skin.points[skin.edges[:, 0]], axis=1).max())
+
+
+def _solve(x: Skin, y: Skin, target: float, overshoot: float, max_iterations: int, crop: bool = True) -> PairResult:
+    """The pair solve on the skins cropped to the pair's box; on the whole skins when the crop fails."""
+    if crop:
+        lo, hi = _pair_box(x, y, target + overshoot)
+        try:
+            return _solve_sides(_side(x, lo, hi, True), _side(y, lo, hi, True), target, overshoot, max_iterations)
+        except _CropFailed:
+            pass
+    everywhere = (np.full(3, -np.inf), np.full(3, np.inf))
+    return _solve_sides(_side(x, *everywhere, False), _side(y, *everywhere, False), target, overshoot, max_iterations)
+
+
+def _check(side: _Side, bounds: tuple[np.ndarray, np.ndarray], moves: np.ndarray) -> None:
+    """The crop answers exactly while its skin stays in its box and only core points move."""
+    if not side.cropped:
+        return
+    box = side.full.bounds
+    if np.any(bounds[0] < box[0]) or np.any(bounds[1] > box[1]) or np.any(moves[~side.crop.core] != 0.0):
+        raise _CropFailed
+
+
+def _solve_sides(sx: _Side, sy: _Side, target: float, overshoot: float, max_iterations: int) -> PairResult:
+    x, y = sx.part, sy.part
     px, wx, cuts_x, ex = x.parents, x.weights, x.cuts, x.edges
     py, wy, cuts_y, ey = y.parents, y.weights, y.cuts, y.edges
     reach = target + overshoot
-    lim_x, lim_y = _Limits(x, y, 4.0 * reach + 0.05 * float(np.ptp(y.points, axis=0).min())), _Limits(
-        y, x, 4.0 * reach + 0.05 * float(np.ptp(x.points, axis=0).min())
+    lim_x, lim_y = _Limits(sx, sy.full, 4.0 * reach + 0.05 * float(np.ptp(sy.full.points, axis=0).min())), _Limits(
+        sy, sx.full, 4.0 * reach + 0.05 * float(np.ptp(sx.full.points, axis=0).min())
     )
     mx = np.zeros(len(x.points))
     my = np.zeros(len(y.points))
@@ -192,9 +277,12 @@ def _solve(x: Skin, y: Skin, target: float, overshoot: float, max_iterations: in
     for iterations in range(1, max_iterations + 1):
         cx = x.points + mx[:, None] * x.direction
         cy = y.points + my[:, None] * y.direction
+        box_x, box_y = sx.crop.bounds_with(cx), sy.crop.bounds_with(cy)
+        _check(sx, box_x, mx)
+        _check(sy, box_y, my)
         normals_x, normals_y = _triangle_normals(cx, x.triangles), _triangle_normals(cy, y.triangles)
-        sdx, trx = _shortfall(cx, px, wx, cy, y.triangles, reach)
-        sdy, tr_y = _shortfall(cy, py, wy, cx, x.triangles, reach)
+        sdx, trx = _shortfall(cx, px, wx, sy, cy, box_y, reach)
+        sdy, tr_y = _shortfall(cy, py, wy, sx, cx, box_x, reach)
         if short_x is None:
             short_x, short_y = np.zeros(len(sdx), dtype=bool), np.zeros(len(sdy), dtype=bool)
         depth = float(max(0.0, -sdx[: cuts_x[1]].min(initial=0.0), -sdy[: cuts_y[1]].min(initial=0.0)))
@@ -245,7 +333,13 @@ def _solve(x: Skin, y: Skin, target: float, overshoot: float, max_iterations: in
         if np.array_equal(new_x, mx) and np.array_equal(new_y, my):
             break  # every wanted move is clamped
         mx, my = new_x, new_y
-    return PairResult(mx, my, iterations, converged, float(initial or 0.0), depth)
+    _check(sx, sx.crop.bounds_with(x.points + mx[:, None] * x.direction), mx)
+    _check(sy, sy.crop.bounds_with(y.points + my[:, None] * y.direction), my)
+    first = np.zeros(len(sx.full.points))
+    second = np.zeros(len(sy.full.points))
+    first[sx.crop.point_ids] = mx
+    second[sy.crop.point_ids] = my
+    return PairResult(first, second, iterations, converged, float(initial or 0.0), depth)
 
 
 def pair_displacements(

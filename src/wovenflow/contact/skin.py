@@ -11,9 +11,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import cKDTree
 
+from wovenflow.contact.crop import SkinProbe
 from wovenflow.data.surfaces import TowSurface
 from wovenflow.data.towmesh import TowMesh
-from wovenflow.engines.winding import point_mesh_distances, winding_numbers
 
 __all__ = [
     "Skin",
@@ -23,6 +23,7 @@ __all__ = [
     "node_sections",
     "polygon_inward_normals",
     "sample_points",
+    "skin_part",
     "surface_skin",
     "unique_edges",
 ]
@@ -70,14 +71,17 @@ class Skin:
         """(2, 3) bounding box of the points."""
         return np.stack([self.points.min(axis=0), self.points.max(axis=0)])
 
-    def limits(self, which: np.ndarray) -> np.ndarray:
+    def limits(self, which: np.ndarray, probe: SkinProbe | None = None) -> np.ndarray:
         """Largest total displacement (length) of the points ``which``: fraction x local thickness.
 
         Each point's value depends on that point and the skin only, so it can be computed for any
-        subset, in any order, with the same result.
+        subset, in any order, with the same result. ``probe`` (on this skin, see
+        :class:`wovenflow.contact.crop.SkinProbe`) answers the queries on a crop where it can.
         """
         idx = np.asarray(which, dtype=np.int64)
-        thickness = local_thickness(self.points, self.triangles, self.direction[idx], start=self.points[idx])
+        thickness = local_thickness(
+            self.points, self.triangles, self.direction[idx], start=self.points[idx], probe=probe
+        )
         return self.max_displacement * thickness
 
 
@@ -120,6 +124,7 @@ def local_thickness(
     steps: int = 12,
     bisections: int = 6,
     start: np.ndarray | None = None,
+    probe: SkinProbe | None = None,
 ) -> np.ndarray:
     """Local thickness of the tow at each start point, (k,) float64 (length).
 
@@ -128,18 +133,19 @@ def local_thickness(
     ``start + t * direction`` on a geometric grid of ``t`` up to the skin's largest bounding-box extent,
     then ``bisections`` bisection steps on the first exit. Rays that never leave get the largest extent;
     rays that never enter (a direction pointing out of the tow) get 0.
-    ``start`` defaults to ``points`` (then ``direction`` is (v, 3)).
+    ``start`` defaults to ``points`` (then ``direction`` is (v, 3)). ``probe`` answers the inside and
+    distance queries (default: on the whole skin ``points``/``triangles``; a cropped probe gives the same).
     """
     extent = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
     origin = points if start is None else np.asarray(start, dtype=np.float64)
     v = len(origin)
     if v == 0 or extent == 0.0:
         return np.zeros(v)
+    probe = SkinProbe(points, triangles) if probe is None else probe
     # geometric grid: fine near the surface (thin tows), coarse far away (wide ones)
     t = extent * np.geomspace(1e-3, 1.0, steps)
-    probe = origin[:, None, :] + t[None, :, None] * direction[:, None, :]
-    w = winding_numbers(points, triangles, probe.reshape(-1, 3)).reshape(v, steps)
-    inside = w > 0.5
+    probes = (origin[:, None, :] + t[None, :, None] * direction[:, None, :]).reshape(-1, 3)
+    inside = _ray_inside(probe, probes, v, steps)
     entered = np.maximum.accumulate(inside, axis=1)
     exited = entered & ~inside
     first = np.where(exited.any(axis=1), exited.argmax(axis=1), steps)
@@ -148,18 +154,34 @@ def local_thickness(
     lo = np.where(first < steps, lo, extent)
     for _ in range(bisections):
         mid = 0.5 * (lo + hi)
-        inside_mid = winding_numbers(points, triangles, origin + mid[:, None] * direction) > 0.5
+        inside_mid = probe.inside(origin + mid[:, None] * direction)
         lo = np.where(inside_mid, mid, lo)
         hi = np.where(inside_mid, hi, mid)
     chord = 0.5 * (lo + hi)
     # the tow's thickness there: the diameter of the largest ball at the chord's midpoint (a chord along
     # the width of a flat tow is long, but the tow is thin)
     middle = origin + 0.5 * chord[:, None] * direction
-    radius, _, _ = point_mesh_distances(points, triangles, middle)
-    ball_inside = winding_numbers(points, triangles, middle) > 0.5
+    radius = probe.distance(middle)
+    ball_inside = probe.inside(middle)
     thickness = np.where(ball_inside, np.minimum(chord, 2.0 * radius), chord)
     # a ray that never enters the tow (a direction that points out, at a sharp corner): no room to move
     return np.where(entered[:, -1], thickness, 0.0)
+
+
+def _ray_inside(probe: SkinProbe, probes: np.ndarray, v: int, steps: int) -> np.ndarray:
+    """(v, steps) bool inside state of the ray probes, as the whole skin's winding numbers give it.
+
+    Only the first exit of each ray (and whether it entered) is used: a ray whose first exit the crop
+    decides (every probe before it decided) needs no other probe; the other rays ask the whole skin.
+    """
+    known = probe.cheap_inside(probes).reshape(v, steps)
+    inside = known == 1
+    decided = np.logical_and.accumulate(known >= 0, axis=1)
+    resolved = (np.maximum.accumulate(inside, axis=1) & ~inside & decided).any(axis=1)
+    need = ~resolved[:, None] & (known < 0)
+    if need.any():
+        inside[need] = probe.inside_whole(probes.reshape(v, steps, 3)[need])
+    return inside
 
 
 def unique_edges(triangles: np.ndarray) -> np.ndarray:
@@ -224,6 +246,16 @@ def _finish(
     parents, weights = sample_points(triangles, len(points))
     cuts = (0, len(points), len(points) + len(edges), len(parents))
     return Skin(name, role, ids, points, triangles, direction, max_displacement, edges, parents, weights, cuts)
+
+
+def skin_part(skin: Skin, point_ids: np.ndarray, triangles: np.ndarray) -> Skin:
+    """The skin made of some of ``skin``'s triangles: ``triangles`` index the sorted ``point_ids``.
+
+    Points keep their position and direction, so the part's samples (in the order of the sorted ids)
+    are the whole skin's samples of those triangles, at bitwise the same positions.
+    """
+    ids = np.asarray(point_ids, dtype=np.int64)
+    return _finish(skin.name, skin.role, skin.ids[ids], skin.points[ids], triangles, skin.direction[ids], skin.max_displacement)
 
 
 def surface_skin(tow: TowSurface, max_displacement: float) -> Skin:

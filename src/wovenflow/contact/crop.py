@@ -1,0 +1,232 @@
+"""Crop a closed skin to the box where a query can reach it, with exact fallbacks to the whole skin.
+
+A pair of tows interacts only where their bounding boxes overlap, but a long tow has many neighbours:
+querying its whole skin from each of them makes the contact stages grow with the square of the tow
+length. The queries here run on the triangles whose bounding box meets a box ``[lo, hi]`` (the crop),
+and give the whole skin's answer:
+
+* distance: a query whose nearest crop triangle is at distance ``d`` with the ball of radius ``d``
+  inside the box has the whole skin's nearest distance (every triangle that meets the ball meets the box,
+  so it is in the crop); the others are answered by the whole skin.
+* inside: decided by the nearest triangle as in :mod:`wovenflow.contact.inside`. Where that is undecided
+  the winding number of the crop (an open patch: it lacks the solid angle of the cut-off part, small seen
+  from well inside the box) decides when it is at least :data:`SURE` away from 1/2; the few left take the
+  whole skin's winding number, as before.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+from wovenflow.contact.inside import inside_from_nearest
+from wovenflow.engines.winding import point_mesh_distances, winding_numbers
+
+__all__ = ["SURE", "Crop", "SkinProbe", "crop_triangles", "cropped_query", "room_in_box"]
+
+#: A crop winding number at least this far from 1/2 decides inside / outside without the whole skin.
+SURE = 0.3
+
+#: Whole skin on demand: ``(points (n, 3), triangles (m, 3), crop index of each triangle (m,) or -1)``.
+WholeSkin = Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]]
+
+
+@dataclass(frozen=True)
+class Crop:
+    """The triangles of a skin whose bounding box meets ``[lo, hi]``.
+
+    Attributes
+    ----------
+    point_ids : (p,) int64
+        Sorted ids (into the whole skin's points) of the points the crop uses.
+    triangles : (c, 3) int64
+        Crop triangles (same order as in the whole skin), indices into ``point_ids``.
+    triangle_ids : (c,) int64
+        Whole-skin index of each crop triangle.
+    triangle_map : (m,) int64
+        Crop index of each whole-skin triangle, -1 outside the crop.
+    core : (p,) bool
+        Points all of whose triangles are in the crop (every point inside the box is core).
+    lo, hi : (3,) float64
+        The box.
+    rest_lo, rest_hi : (3,) float64
+        Bounding box of the whole skin's points that are not in the crop (``+inf`` / ``-inf`` if none).
+
+    """
+
+    point_ids: np.ndarray
+    triangles: np.ndarray
+    triangle_ids: np.ndarray
+    triangle_map: np.ndarray
+    core: np.ndarray
+    lo: np.ndarray
+    hi: np.ndarray
+    rest_lo: np.ndarray
+    rest_hi: np.ndarray
+
+    def bounds_with(self, crop_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """Whole-skin bounding box when the crop points are at ``crop_points`` and the rest did not move."""
+        if len(crop_points) == 0:
+            return self.rest_lo, self.rest_hi
+        return np.minimum(self.rest_lo, crop_points.min(axis=0)), np.maximum(self.rest_hi, crop_points.max(axis=0))
+
+
+def crop_triangles(points: np.ndarray, triangles: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> Crop:
+    """Crop the skin ``(points (n, 3), triangles (m, 3))`` to the triangles whose box meets ``[lo, hi]``."""
+    lo = np.asarray(lo, dtype=np.float64)
+    hi = np.asarray(hi, dtype=np.float64)
+    corners = points[triangles]
+    keep = np.all(corners.min(axis=1) <= hi, axis=1) & np.all(corners.max(axis=1) >= lo, axis=1)
+    triangle_ids = np.flatnonzero(keep).astype(np.int64)
+    kept = triangles[triangle_ids]
+    point_ids, local = np.unique(kept, return_inverse=True)
+    point_ids = point_ids.astype(np.int64)
+    local_triangles = local.reshape(-1, 3).astype(np.int64)
+    triangle_map = np.full(len(triangles), -1, dtype=np.int64)
+    triangle_map[triangle_ids] = np.arange(len(triangle_ids), dtype=np.int64)
+    # a point is core when no triangle outside the crop uses it
+    outside = np.zeros(len(points), dtype=bool)
+    outside[triangles[~keep].ravel()] = True
+    core = ~outside[point_ids]
+    rest = np.ones(len(points), dtype=bool)
+    rest[point_ids] = False
+    if rest.any():
+        rest_lo, rest_hi = points[rest].min(axis=0), points[rest].max(axis=0)
+    else:
+        rest_lo, rest_hi = np.full(3, np.inf), np.full(3, -np.inf)
+    return Crop(point_ids, local_triangles, triangle_ids, triangle_map, core, lo, hi, rest_lo, rest_hi)
+
+
+def room_in_box(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+    """(k,) radius of the largest ball around each point that stays in the box (negative outside)."""
+    if len(points) == 0:
+        return np.zeros(0)
+    return np.minimum(points - lo, hi - points).min(axis=1)
+
+
+def cropped_query(
+    queries: np.ndarray,
+    points: np.ndarray,
+    triangles: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    whole: WholeSkin,
+    want_inside: np.ndarray | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Distance, inside state and nearest crop triangle of ``queries`` to a closed skin, from its crop.
+
+    Parameters
+    ----------
+    queries : (k, 3) float64
+    points, triangles : (p, 3) float64, (c, 3) int64
+        The crop (at its current positions) of a closed outward skin; every triangle of the whole skin
+        that meets the box ``[lo, hi]`` must be in it.
+    lo, hi : (3,) float64
+    whole : callable
+        Returns the whole skin (see :data:`WholeSkin`), called only for the queries the crop cannot answer.
+    want_inside : (k,) bool, optional
+        Which queries need the inside state (default all).
+
+    Returns
+    -------
+    distance : (k,) float64
+        Unsigned distance to the whole skin (bitwise as a query on the whole skin).
+    state : (k,) int8
+        1 inside, 0 outside, -2 not asked.
+    triangle : (k,) int64
+        Nearest triangle (crop index), -1 where the whole skin's nearest triangle is not in the crop.
+
+    """
+    k = len(queries)
+    state = np.full(k, -2, dtype=np.int8)
+    if k == 0:
+        return np.zeros(0), state, np.zeros(0, dtype=np.int64)
+    ask = np.ones(k, dtype=bool) if want_inside is None else np.asarray(want_inside, dtype=bool)
+    distance, triangle, closest = point_mesh_distances(points, triangles, queries)
+    exact = distance <= room_in_box(queries, lo, hi)
+    todo = np.flatnonzero(ask & exact)
+    redo = np.zeros(0, dtype=np.int64)
+    if len(todo):
+        decided = inside_from_nearest(queries[todo], points, triangles, triangle[todo], closest[todo])
+        unsure = np.flatnonzero(decided < 0)
+        if len(unsure):
+            w = winding_numbers(points, triangles, queries[todo[unsure]])
+            sure = np.abs(w - 0.5) >= SURE
+            decided[unsure[sure]] = (w[sure] > 0.5).astype(np.int8)
+            redo = todo[unsure[~sure]]
+        state[todo] = decided
+    bad = np.flatnonzero(~exact)
+    if len(bad) or len(redo):
+        full_points, full_triangles, triangle_map = whole()
+        if len(redo):
+            state[redo] = (winding_numbers(full_points, full_triangles, queries[redo]) > 0.5).astype(np.int8)
+        if len(bad):
+            d, t, c = point_mesh_distances(full_points, full_triangles, queries[bad])
+            distance[bad] = d
+            triangle[bad] = triangle_map[t]
+            asked = bad[ask[bad]]
+            if len(asked):
+                sel = ask[bad]
+                decided = inside_from_nearest(queries[asked], full_points, full_triangles, t[sel], c[sel])
+                unsure = np.flatnonzero(decided < 0)
+                if len(unsure):
+                    w = winding_numbers(full_points, full_triangles, queries[asked[unsure]])
+                    decided[unsure] = (w > 0.5).astype(np.int8)
+                state[asked] = decided
+    return distance, state, triangle.astype(np.int64)
+
+
+class SkinProbe:
+    """Inside and distance queries on a closed skin, answered on a crop where that gives the same answer.
+
+    ``crop`` (points, triangles, box) may be None: then every query runs on the whole skin.
+    """
+
+    def __init__(
+        self,
+        points: np.ndarray,
+        triangles: np.ndarray,
+        crop: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
+    ) -> None:
+        self.points = points
+        self.triangles = triangles
+        self.crop = crop
+
+    def _whole(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        return self.points, self.triangles, np.full(len(self.triangles), -1, dtype=np.int64)
+
+    def cheap_inside(self, queries: np.ndarray) -> np.ndarray:
+        """(k,) int8: 1 inside, 0 outside where the crop's winding number decides (in its box), else -1."""
+        state = np.full(len(queries), -1, dtype=np.int8)
+        if self.crop is None or len(queries) == 0:
+            return state
+        points, triangles, lo, hi = self.crop
+        inbox = np.flatnonzero(room_in_box(queries, lo, hi) >= 0.0)
+        if len(inbox):
+            w = winding_numbers(points, triangles, queries[inbox])
+            sure = np.abs(w - 0.5) >= SURE
+            state[inbox[sure]] = (w[sure] > 0.5).astype(np.int8)
+        return state
+
+    def inside_whole(self, queries: np.ndarray) -> np.ndarray:
+        """(k,) bool: winding number of the whole skin above 1/2."""
+        return winding_numbers(self.points, self.triangles, queries) > 0.5
+
+    def inside(self, queries: np.ndarray) -> np.ndarray:
+        """(k,) bool: inside the whole skin (winding number above 1/2), from the crop where it decides."""
+        state = self.cheap_inside(queries)
+        unknown = np.flatnonzero(state < 0)
+        if len(unknown):
+            state[unknown] = self.inside_whole(queries[unknown]).astype(np.int8)
+        return state == 1
+
+    def distance(self, queries: np.ndarray) -> np.ndarray:
+        """(k,) unsigned distance to the whole skin (bitwise as on the whole skin)."""
+        if self.crop is None:
+            distance, _, _ = point_mesh_distances(self.points, self.triangles, queries)
+            return distance
+        points, triangles, lo, hi = self.crop
+        distance, _, _ = cropped_query(queries, points, triangles, lo, hi, self._whole, np.zeros(len(queries), dtype=bool))
+        return distance
