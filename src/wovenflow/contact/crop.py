@@ -24,7 +24,7 @@ import numpy as np
 from wovenflow.contact.inside import inside_from_nearest
 from wovenflow.engines.winding import point_mesh_distances, winding_numbers
 
-__all__ = ["SURE", "Crop", "SkinProbe", "crop_triangles", "cropped_query", "room_in_box"]
+__all__ = ["SURE", "Crop", "SkinProbe", "crop_triangles", "cropped_query", "longest_edge", "room_in_box"]
 
 #: A crop winding number at least this far from 1/2 decides inside / outside without the whole skin.
 SURE = 0.3
@@ -99,6 +99,14 @@ def crop_triangles(points: np.ndarray, triangles: np.ndarray, lo: np.ndarray, hi
     return Crop(point_ids, local_triangles, triangle_ids, triangle_map, core, lo, hi, rest_lo, rest_hi)
 
 
+def longest_edge(points: np.ndarray, triangles: np.ndarray) -> float:
+    """Length of the longest triangle edge (0.0 without triangles)."""
+    if len(triangles) == 0:
+        return 0.0
+    p = points[triangles]
+    return float(np.sqrt(max(float((np.square(p[:, k] - p[:, k - 1])).sum(axis=1).max()) for k in range(3))))
+
+
 def room_in_box(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     """(k,) radius of the largest ball around each point that stays in the box (negative outside)."""
     if len(points) == 0:
@@ -113,7 +121,7 @@ def cropped_query(
     lo: np.ndarray,
     hi: np.ndarray,
     whole: WholeSkin,
-    want_inside: np.ndarray | None = None,
+    want_inside: np.ndarray | Callable[[np.ndarray], np.ndarray] | None = None,
 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """Distance, inside state and nearest crop triangle of ``queries`` to a closed skin, from its crop.
 
@@ -126,8 +134,8 @@ def cropped_query(
     lo, hi : (3,) float64
     whole : callable
         Returns the whole skin (see :data:`WholeSkin`), called only for the queries the crop cannot answer.
-    want_inside : (k,) bool, optional
-        Which queries need the inside state (default all).
+    want_inside : (k,) bool or callable, optional
+        Which queries need the inside state (default all); a callable gets the distances (k,).
 
     Returns
     -------
@@ -143,11 +151,23 @@ def cropped_query(
     state = np.full(k, -2, dtype=np.int8)
     if k == 0:
         return np.zeros(0), state, np.zeros(0, dtype=np.int64)
-    ask = np.ones(k, dtype=bool) if want_inside is None else np.asarray(want_inside, dtype=bool)
     distance, triangle, closest = point_mesh_distances(points, triangles, queries)
     exact = distance <= room_in_box(queries, lo, hi)
+    bad = np.flatnonzero(~exact)
+    full: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
+    bad_triangle = np.zeros(0, dtype=np.int64)
+    bad_closest = np.zeros((0, 3))
+    if len(bad):
+        full = whole()
+        distance[bad], bad_triangle, bad_closest = point_mesh_distances(full[0], full[1], queries[bad])
+        triangle[bad] = full[2][bad_triangle]
+    if want_inside is None:
+        ask = np.ones(k, dtype=bool)
+    elif callable(want_inside):
+        ask = np.asarray(want_inside(distance), dtype=bool)
+    else:
+        ask = np.asarray(want_inside, dtype=bool)
     todo = np.flatnonzero(ask & exact)
-    redo = np.zeros(0, dtype=np.int64)
     if len(todo):
         decided = inside_from_nearest(queries[todo], points, triangles, triangle[todo], closest[todo])
         unsure = np.flatnonzero(decided < 0)
@@ -156,25 +176,19 @@ def cropped_query(
             sure = np.abs(w - 0.5) >= SURE
             decided[unsure[sure]] = (w[sure] > 0.5).astype(np.int8)
             redo = todo[unsure[~sure]]
+            if len(redo):
+                full = whole() if full is None else full
+                w_full = winding_numbers(full[0], full[1], queries[redo])
+                decided[unsure[~sure]] = (w_full > 0.5).astype(np.int8)
         state[todo] = decided
-    bad = np.flatnonzero(~exact)
-    if len(bad) or len(redo):
-        full_points, full_triangles, triangle_map = whole()
-        if len(redo):
-            state[redo] = (winding_numbers(full_points, full_triangles, queries[redo]) > 0.5).astype(np.int8)
-        if len(bad):
-            d, t, c = point_mesh_distances(full_points, full_triangles, queries[bad])
-            distance[bad] = d
-            triangle[bad] = triangle_map[t]
-            asked = bad[ask[bad]]
-            if len(asked):
-                sel = ask[bad]
-                decided = inside_from_nearest(queries[asked], full_points, full_triangles, t[sel], c[sel])
-                unsure = np.flatnonzero(decided < 0)
-                if len(unsure):
-                    w = winding_numbers(full_points, full_triangles, queries[asked[unsure]])
-                    decided[unsure] = (w > 0.5).astype(np.int8)
-                state[asked] = decided
+    sel = ask[bad]
+    asked = bad[sel]
+    if len(asked) and full is not None:
+        decided = inside_from_nearest(queries[asked], full[0], full[1], bad_triangle[sel], bad_closest[sel])
+        unsure = np.flatnonzero(decided < 0)
+        if len(unsure):
+            decided[unsure] = (winding_numbers(full[0], full[1], queries[asked[unsure]]) > 0.5).astype(np.int8)
+        state[asked] = decided
     return distance, state, triangle.astype(np.int64)
 
 

@@ -8,12 +8,11 @@ from typing import Any
 import numpy as np
 
 from wovenflow.contact.checks import closed_skin
+from wovenflow.contact.crop import crop_triangles, cropped_query, longest_edge
 from wovenflow.contact.depenetrate import ordered_neighbours
-from wovenflow.contact.inside import inside_from_nearest
 from wovenflow.contact.params import read_params
 from wovenflow.data.contact import TowTouch
 from wovenflow.data.towmesh import TowMesh
-from wovenflow.engines.winding import point_mesh_distances, winding_numbers
 
 __all__ = ["detect_touch", "skin_face_areas"]
 
@@ -34,6 +33,25 @@ def _face_node_table(mesh: TowMesh) -> np.ndarray:
     table[quad_rows] = quads
     table[tri_rows, :3] = tris
     return table
+
+
+def _distances(query: np.ndarray, points: np.ndarray, triangles: np.ndarray, dc: float) -> tuple[np.ndarray, np.ndarray]:
+    """Distance (k,) of the nodes to a neighbour's closed skin, and which are near (within dc, or inside).
+
+    The skin is cropped to the box of the nodes grown by a margin (their largest extent, ``dc`` and two
+    of the longest edges), which holds the nearest triangle of every node that matters;
+    :func:`cropped_query` answers the others on the whole skin, so the result is the whole skin's.
+    """
+    lo, hi = query.min(axis=0), query.max(axis=0)
+    margin = float(np.ptp(query, axis=0).max()) + dc + 2.0 * longest_edge(points, triangles)
+    lo, hi = lo - margin, hi + margin
+    crop = crop_triangles(points, triangles, lo, hi)
+    distance, state, _ = cropped_query(
+        query, points[crop.point_ids], crop.triangles, lo, hi,
+        lambda: (points, triangles, crop.triangle_map), want_inside=lambda d: d > dc,
+    )
+    # nodes inside the neighbour are near too (only the nodes beyond dc need the inside test)
+    return distance, (distance <= dc) | (state == 1)
 
 
 def detect_touch(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mapping[str, Any]) -> TowTouch:
@@ -79,17 +97,8 @@ def detect_touch(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mapping[s
         local = skin_ids[np.all((mesh.nodes[skin_ids] >= box_lo) & (mesh.nodes[skin_ids] <= box_hi), axis=1)]
         if len(local) == 0:
             continue
-        distance[local], nearest, closest = point_mesh_distances(points, triangles, mesh.nodes[local])
         near = np.zeros(len(mesh.nodes), dtype=bool)
-        near[local] = distance[local] <= dc
-        # only the nodes beyond dc need the inside test (nodes inside the neighbour are near)
-        far = np.flatnonzero(~near[local])
-        if len(far):
-            state = inside_from_nearest(mesh.nodes[local[far]], points, triangles, nearest[far], closest[far])
-            unsure = np.flatnonzero(state < 0)
-            if len(unsure):
-                state[unsure] = winding_numbers(points, triangles, mesh.nodes[local[far[unsure]]]) > 0.5
-            near[local[far]] = state == 1
+        distance[local], near[local] = _distances(mesh.nodes[local], points, triangles, dc)
         face_near = np.where(valid, near[np.where(valid, faces, 0)], False).sum(axis=1)
         touching = face_near >= 3
         if not touching.any():
