@@ -151,6 +151,11 @@ class MatrixConfig(_Frozen):
         10.0, gt=3.0, description="TetWild stops optimising when the worst tet's AMIPS energy is below this (3 = regular tet)"
     )
     max_its: PositiveInt = Field(80, description="Largest number of TetWild optimisation passes")
+    coarsen: bool = Field(
+        False,
+        description="Let TetWild coarsen its mesh as far as quality allows: about half the tets, lower quality "
+        "(measured on a paper-cell block: radius-ratio 1st percentile 0.25 -> 0.12)",
+    )
     max_elements: PositiveFloat = Field(
         3.0e7,
         description="Refuse a run whose matrix would have more tetrahedra than this, estimated from the domain "
