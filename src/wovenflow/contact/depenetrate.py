@@ -9,7 +9,7 @@ import numpy as np
 
 from wovenflow.contact.pairs import boxes_overlap, pair_displacements
 from wovenflow.contact.params import ContactParams
-from wovenflow.contact.skin import Skin
+from wovenflow.contact.skin import Skin, SkinSource
 from wovenflow.errors import InputError
 
 __all__ = ["VOLUME_WARNING_PERCENT", "ordered_neighbours", "skin_moves", "warnings_for"]
@@ -49,7 +49,7 @@ def skin_moves(
     neighbours: Sequence[T],
     name: Callable[[T], str],
     bounds: Callable[[T], np.ndarray],
-    build: Callable[[T], Skin],
+    build: Callable[[T], Skin | SkinSource],
     params: ContactParams,
 ) -> tuple[np.ndarray, dict[str, Any]]:
     """Displacement magnitude (v,) of each of ``own``'s skin points along its direction, and a record.

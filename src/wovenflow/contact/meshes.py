@@ -10,7 +10,7 @@ import numpy as np
 from wovenflow.contact.depenetrate import skin_moves, warnings_for
 from wovenflow.contact.follow import fiber_alignment, harmonic_extension, mesh_edges
 from wovenflow.contact.params import read_params
-from wovenflow.contact.skin import mesh_skin
+from wovenflow.contact.skin import mesh_skin, mesh_source
 from wovenflow.data.elements import hex_corner_jacobians
 from wovenflow.data.towmesh import TowMesh
 from wovenflow.errors import MeshQualityError
@@ -97,7 +97,7 @@ def depenetrate_mesh(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mappi
         neighbours,
         name=lambda t: t.name,
         bounds=lambda t: np.stack([t.nodes.min(axis=0), t.nodes.max(axis=0)]),
-        build=lambda t: mesh_skin(t, p.max_displacement, p.move_direction),
+        build=lambda t: mesh_source(t, p.max_displacement, p.move_direction),
         params=p,
     )
     before = mesh_volume(mesh.nodes, mesh)

@@ -24,10 +24,11 @@ from typing import Any
 
 import numpy as np
 
-from wovenflow.contact.crop import Crop, SkinProbe, crop_triangles, cropped_query
+from wovenflow.contact.crop import cropped_query
 from wovenflow.contact.crossing import crossing_edges
 from wovenflow.contact.inside import signed_distance_and_nearest
-from wovenflow.contact.skin import Skin, skin_part
+from wovenflow.contact.sides import Limits, Side, side_of
+from wovenflow.contact.skin import Skin, SkinSource
 
 __all__ = ["PairResult", "boxes_overlap", "pair_displacements", "signed_distances"]
 
@@ -70,36 +71,11 @@ class _CropFailed(Exception):
     """A pair solve left the region its crop answers exactly: solve it on the whole skins."""
 
 
-@dataclass(frozen=True)
-class _Side:
-    """One skin of a pair solve: the whole skin, its crop to the pair's box, and the crop as a skin."""
-
-    full: Skin
-    crop: Crop
-    part: Skin
-    cropped: bool
-
-    def whole(self, current: np.ndarray) -> Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]]:
-        """The whole skin with the crop points at ``current`` (the rest never moves), on demand."""
-
-        def build() -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-            points = np.array(self.full.points)
-            points[self.crop.point_ids] = current
-            return points, self.full.triangles, self.crop.triangle_map
-
-        return build
-
-
-def _side(full: Skin, lo: np.ndarray, hi: np.ndarray, cropped: bool) -> _Side:
-    crop = crop_triangles(full.points, full.triangles, lo, hi)
-    return _Side(full, crop, skin_part(full, crop.point_ids, crop.triangles), cropped)
-
-
 def _shortfall(
     points: np.ndarray,
     parents: np.ndarray,
     weights: np.ndarray,
-    other: _Side,
+    other: Side,
     other_points: np.ndarray,
     other_bounds: tuple[np.ndarray, np.ndarray],
     reach: float,
@@ -187,36 +163,7 @@ def _crossings(
     return nx, ny
 
 
-class _Limits:
-    """Displacement limits of a side's crop points (from its whole skin), computed when first needed."""
-
-    def __init__(self, side: _Side, other: Skin, reach: float) -> None:
-        self.side = side
-        self.values = np.full(len(side.part.points), np.nan)
-        box = other.bounds
-        points = side.part.points
-        self.likely = np.all((points >= box[0] - reach) & (points <= box[1] + reach), axis=1)
-        crop = (points, side.part.triangles, side.crop.lo, side.crop.hi) if side.cropped else None
-        self.probe = SkinProbe(side.full.points, side.full.triangles, crop)
-
-    def _ensure(self, ids: np.ndarray) -> None:
-        todo = ids[np.isnan(self.values[ids])]
-        if len(todo):
-            # one batch for every point near the other tow (each value depends on its point only)
-            todo = np.union1d(todo, np.flatnonzero(self.likely & np.isnan(self.values)))
-            self.values[todo] = self.side.full.limits(self.side.crop.point_ids[todo], self.probe)
-
-    def movable(self, moves: np.ndarray, ids: np.ndarray) -> np.ndarray:
-        """(k,) bool: which of the points ``ids`` are still below their limit."""
-        self._ensure(ids)
-        return moves[ids] < self.values[ids] * (1.0 - 1e-12)
-
-    def clamp(self, moves: np.ndarray) -> np.ndarray:
-        self._ensure(np.flatnonzero(moves > 0))
-        return np.where(moves > 0, np.minimum(moves, self.values), moves)
-
-
-def _pair_box(x: Skin, y: Skin, reach: float) -> tuple[np.ndarray, np.ndarray]:
+def _pair_box(x: Skin | SkinSource, y: Skin | SkinSource, reach: float) -> tuple[np.ndarray, np.ndarray]:
     """The crop box of a pair: the overlap of the two boxes grown by ``reach``, then by a margin.
 
     The margin (the overlap's largest extent, two of the longest edges and ``reach``) keeps the
@@ -225,46 +172,46 @@ def _pair_box(x: Skin, y: Skin, reach: float) -> tuple[np.ndarray, np.ndarray]:
     bx, by = x.bounds, y.bounds
     lo = np.maximum(bx[0], by[0]) - reach
     hi = np.minimum(bx[1], by[1]) + reach
-    longest = max(_longest_edge(x), _longest_edge(y))
+    longest = max(x.longest_edge, y.longest_edge)
     margin = float(np.maximum(hi - lo, 0.0).max()) + 2.0 * longest + reach
     return lo - margin, hi + margin
 
 
-def _longest_edge(skin: Skin) -> float:
-    if len(skin.edges) == 0:
-        return 0.0
-    return float(np.linalg.norm(skin.points[skin.edges[:, 1]] - skin.points[skin.edges[:, 0]], axis=1).max())
-
-
-def _solve(x: Skin, y: Skin, target: float, overshoot: float, max_iterations: int, crop: bool = True) -> PairResult:
+def _solve(
+    x: Skin | SkinSource, y: Skin | SkinSource, target: float, overshoot: float, max_iterations: int, crop: bool = True
+) -> PairResult:
     """The pair solve on the skins cropped to the pair's box; on the whole skins when the crop fails."""
     if crop:
         lo, hi = _pair_box(x, y, target + overshoot)
         try:
-            return _solve_sides(_side(x, lo, hi, True), _side(y, lo, hi, True), target, overshoot, max_iterations)
+            return _solve_sides(side_of(x, lo, hi, True), side_of(y, lo, hi, True), target, overshoot, max_iterations)
         except _CropFailed:
             pass
     everywhere = (np.full(3, -np.inf), np.full(3, np.inf))
-    return _solve_sides(_side(x, *everywhere, False), _side(y, *everywhere, False), target, overshoot, max_iterations)
+    sx, sy = side_of(_whole(x), *everywhere, False), side_of(_whole(y), *everywhere, False)
+    return _solve_sides(sx, sy, target, overshoot, max_iterations)
 
 
-def _check(side: _Side, bounds: tuple[np.ndarray, np.ndarray], moves: np.ndarray) -> None:
+def _whole(skin: Skin | SkinSource) -> Skin:
+    return skin if isinstance(skin, Skin) else skin.whole()
+
+
+def _check(side: Side, bounds: tuple[np.ndarray, np.ndarray], moves: np.ndarray) -> None:
     """The crop answers exactly while its skin stays in its box and only core points move."""
     if not side.cropped:
         return
-    box = side.full.bounds
+    box = side.bounds
     if np.any(bounds[0] < box[0]) or np.any(bounds[1] > box[1]) or np.any(moves[~side.crop.core] != 0.0):
         raise _CropFailed
 
 
-def _solve_sides(sx: _Side, sy: _Side, target: float, overshoot: float, max_iterations: int) -> PairResult:
+def _solve_sides(sx: Side, sy: Side, target: float, overshoot: float, max_iterations: int) -> PairResult:
     x, y = sx.part, sy.part
     px, wx, cuts_x, ex = x.parents, x.weights, x.cuts, x.edges
     py, wy, cuts_y, ey = y.parents, y.weights, y.cuts, y.edges
     reach = target + overshoot
-    lim_x, lim_y = _Limits(sx, sy.full, 4.0 * reach + 0.05 * float(np.ptp(sy.full.points, axis=0).min())), _Limits(
-        sy, sx.full, 4.0 * reach + 0.05 * float(np.ptp(sx.full.points, axis=0).min())
-    )
+    lim_x = Limits(sx, sy.bounds, 4.0 * reach + 0.05 * float((sy.bounds[1] - sy.bounds[0]).min()))
+    lim_y = Limits(sy, sx.bounds, 4.0 * reach + 0.05 * float((sx.bounds[1] - sx.bounds[0]).min()))
     mx = np.zeros(len(x.points))
     my = np.zeros(len(y.points))
     initial = None
@@ -335,22 +282,23 @@ def _solve_sides(sx: _Side, sy: _Side, target: float, overshoot: float, max_iter
         mx, my = new_x, new_y
     _check(sx, sx.crop.bounds_with(x.points + mx[:, None] * x.direction), mx)
     _check(sy, sy.crop.bounds_with(y.points + my[:, None] * y.direction), my)
-    first = np.zeros(len(sx.full.points))
-    second = np.zeros(len(sy.full.points))
+    first = np.zeros(len(sx.points))
+    second = np.zeros(len(sy.points))
     first[sx.crop.point_ids] = mx
     second[sy.crop.point_ids] = my
     return PairResult(first, second, iterations, converged, float(initial or 0.0), depth)
 
 
 def pair_displacements(
-    own: Skin, other: Skin, target: float, overshoot: float, max_iterations: int
+    own: Skin | SkinSource, other: Skin | SkinSource, target: float, overshoot: float, max_iterations: int
 ) -> tuple[np.ndarray, np.ndarray, PairResult]:
     """Displacement magnitudes of ``own``'s and ``other``'s points from splitting their overlap.
 
     Parameters
     ----------
-    own, other : Skin
-        The two tows' skins before either moved (their names must differ).
+    own, other : Skin or SkinSource
+        The two tows' skins before either moved (their names must differ); a source builds only the
+        part of the skin the pair's crop needs.
     target : float
         Separation the moved skins keep (``max(min_gap, clearance)``), length.
     overshoot : float

@@ -6,25 +6,30 @@ needs it builds the same one: the pair computations in :mod:`wovenflow.contact.p
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 from scipy.spatial import cKDTree
 
-from wovenflow.contact.crop import SkinProbe
+from wovenflow.contact.crop import SkinProbe, longest_edge
 from wovenflow.data.surfaces import TowSurface
 from wovenflow.data.towmesh import TowMesh
 
 __all__ = [
     "Skin",
+    "SkinSource",
     "inward_normals",
     "local_thickness",
     "mesh_skin",
+    "mesh_source",
     "node_sections",
     "polygon_inward_normals",
     "sample_points",
     "skin_part",
     "surface_skin",
+    "surface_source",
     "unique_edges",
 ]
 
@@ -66,10 +71,15 @@ class Skin:
     weights: np.ndarray
     cuts: tuple[int, ...]
 
-    @property
+    @cached_property
     def bounds(self) -> np.ndarray:
         """(2, 3) bounding box of the points."""
         return np.stack([self.points.min(axis=0), self.points.max(axis=0)])
+
+    @cached_property
+    def longest_edge(self) -> float:
+        """Length of the longest triangle edge."""
+        return longest_edge(self.points, self.triangles)
 
     def limits(self, which: np.ndarray, probe: SkinProbe | None = None) -> np.ndarray:
         """Largest total displacement (length) of the points ``which``: fraction x local thickness.
@@ -284,3 +294,83 @@ def mesh_skin(mesh: TowMesh, max_displacement: float, move_direction: str) -> Sk
         norm = np.linalg.norm(toward, axis=1, keepdims=True)
         direction = np.where(norm > 1e-12, toward / np.where(norm > 0, norm, 1.0), normals)
     return _finish(mesh.name, mesh.role, ids.astype(np.int64), points, triangles, direction, max_displacement)
+
+
+@dataclass(frozen=True)
+class SkinSource:
+    """A neighbour's skin before it is built: the crop of a pair solve builds only its own part.
+
+    ``points`` (n, 3) are the surface vertices or the mesh nodes (interior nodes unused), ``triangles``
+    (m, 3) the outward skin triangles into them. ``directions(ids)`` gives the move directions of the
+    points ``ids`` (k,) -> (k, 3), bitwise those of the whole :class:`Skin` (they are computed from all
+    the faces around each point); ``whole()`` builds the whole skin.
+    """
+
+    name: str
+    role: str
+    points: np.ndarray
+    triangles: np.ndarray
+    max_displacement: float
+    directions: Callable[[np.ndarray], np.ndarray]
+    whole: Callable[[], Skin]
+
+    @cached_property
+    def bounds(self) -> np.ndarray:
+        """(2, 3) bounding box of the skin points (the points the triangles use)."""
+        used = np.zeros(len(self.points), dtype=bool)
+        used[self.triangles.ravel()] = True
+        points = self.points[used]
+        return np.stack([points.min(axis=0), points.max(axis=0)])
+
+    @cached_property
+    def longest_edge(self) -> float:
+        """Length of the longest triangle edge."""
+        return longest_edge(self.points, self.triangles)
+
+    def part(self, point_ids: np.ndarray, triangles: np.ndarray) -> Skin:
+        """The skin of some triangles (indices into the sorted ``point_ids``), as :func:`skin_part` gives it."""
+        ids = np.asarray(point_ids, dtype=np.int64)
+        return _finish(self.name, self.role, ids, self.points[ids], triangles, self.directions(ids), self.max_displacement)
+
+
+def _around(points: np.ndarray, ids: np.ndarray, faces: np.ndarray) -> np.ndarray:
+    """The faces (in order) that use any of the points ``ids``."""
+    mask = np.zeros(len(points), dtype=bool)
+    mask[ids] = True
+    return faces[mask[faces].any(axis=1)] if len(faces) else faces
+
+
+def surface_source(tow: TowSurface, max_displacement: float) -> SkinSource:
+    """:func:`surface_skin` of a neighbour, built per crop."""
+    points = np.asarray(tow.vertices, dtype=np.float64)
+    triangles = np.asarray(tow.faces, dtype=np.int64)
+
+    def directions(ids: np.ndarray) -> np.ndarray:
+        ring = _around(points, ids, triangles)
+        used = np.unique(ring)
+        return inward_normals(points[used], np.searchsorted(used, ring))[np.searchsorted(used, ids)]
+
+    return SkinSource(tow.name, tow.role, points, triangles, max_displacement, directions,
+                      lambda: surface_skin(tow, max_displacement))
+
+
+def mesh_source(mesh: TowMesh, max_displacement: float, move_direction: str) -> SkinSource:
+    """:func:`mesh_skin` of a neighbour, built per crop (``points`` are all the mesh nodes)."""
+    nodes = np.asarray(mesh.nodes, dtype=np.float64)
+    triangles_all, _ = mesh.skin_triangles()
+
+    def directions(ids: np.ndarray) -> np.ndarray:
+        quads, tris = mesh.skin_polygons()
+        near_quads, near_tris = _around(nodes, ids, quads), _around(nodes, ids, tris)
+        used = np.unique(np.concatenate([near_quads.ravel(), near_tris.ravel()]))
+        normals = polygon_inward_normals(nodes[used], np.searchsorted(used, near_quads), np.searchsorted(used, near_tris))
+        normals = normals[np.searchsorted(used, ids)]
+        if move_direction != "centerline":
+            return normals
+        points = nodes[ids]
+        toward = mesh.profile_centroids[node_sections(mesh, points)] - points
+        norm = np.linalg.norm(toward, axis=1, keepdims=True)
+        return np.where(norm > 1e-12, toward / np.where(norm > 0, norm, 1.0), normals)
+
+    return SkinSource(mesh.name, mesh.role, nodes, np.asarray(triangles_all, dtype=np.int64), max_displacement,
+                      directions, lambda: mesh_skin(mesh, max_displacement, move_direction))

@@ -9,7 +9,7 @@ import numpy as np
 
 from wovenflow.contact.depenetrate import skin_moves, warnings_for
 from wovenflow.contact.params import read_params
-from wovenflow.contact.skin import surface_skin
+from wovenflow.contact.skin import surface_skin, surface_source
 from wovenflow.data.surfaces import TowSurface
 
 __all__ = ["depenetrate_surface"]
@@ -46,7 +46,7 @@ def depenetrate_surface(tow: TowSurface, neighbours: Sequence[TowSurface], param
         neighbours,
         name=lambda t: t.name,
         bounds=lambda t: t.bounds,
-        build=lambda t: surface_skin(t, p.max_displacement),
+        build=lambda t: surface_source(t, p.max_displacement),
         params=p,
     )
     vertices = np.array(tow.vertices)

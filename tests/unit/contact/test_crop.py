@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from wovenflow.contact import depenetrate_mesh, depenetrate_surface, detect_touch, pairs, touch
+from wovenflow.contact import depenetrate_mesh, depenetrate_surface, detect_touch, pairs, sides, touch
 from wovenflow.contact.checks import closed_skin
 from wovenflow.contact.crop import SkinProbe, crop_triangles, cropped_query
 from wovenflow.contact.inside import signed_distance_and_nearest
@@ -200,7 +200,7 @@ def test_pushed_orthogonal_weave_gives_the_whole_skin_results(tmp_path, monkeypa
         return crop
 
     with monkeypatch.context() as patch:
-        patch.setattr(pairs, "crop_triangles", counting)
+        patch.setattr(sides, "crop_triangles", counting)
         cropped = _contact_artifacts(tmp_path / "cropped", overrides)
     kept_triangles, all_triangles = np.sum(kept, axis=0)
     assert kept_triangles < 0.8 * all_triangles  # the crops leave out part of the skins (more on longer tows)
