@@ -83,12 +83,20 @@ def pair_overlaps(tow: TowMesh | TowSurface, neighbours: Sequence[TowMesh | TowS
     points, triangles = closed_skin(tow)
     lo, hi = points.min(axis=0), points.max(axis=0)
     out: dict[str, float] = {}
+    skins = [(points, triangles)]
+    meeting: list[str] = []
     for other in sorted(neighbours, key=lambda t: t.name):
         if other.name <= tow.name:
             continue
         other_points, other_triangles = closed_skin(other)
+        out[other.name] = 0.0
         if np.any(other_points.min(axis=0) > hi) or np.any(other_points.max(axis=0) < lo):
-            out[other.name] = 0.0
             continue
-        out[other.name] = float(manifold.overlap_volume((points, triangles), (other_points, other_triangles)))
+        meeting.append(other.name)
+        skins.append((other_points, other_triangles))
+    if meeting:
+        # the tow's skin is converted once for all its pairs
+        pairs = np.column_stack([np.zeros(len(meeting), dtype=np.int64), np.arange(1, len(skins), dtype=np.int64)])
+        volumes, _ = manifold.pairwise_overlap_volumes(skins, pairs)
+        out.update({name: float(v) for name, v in zip(meeting, volumes, strict=True)})
     return out

@@ -24,7 +24,7 @@ import numpy as np
 from wovenflow.contact.inside import inside_from_nearest
 from wovenflow.engines.winding import point_mesh_distances, winding_numbers
 
-__all__ = ["SURE", "Crop", "SkinProbe", "crop_triangles", "cropped_query", "longest_edge", "room_in_box"]
+__all__ = ["SURE", "Crop", "SkinProbe", "crop_triangles", "cropped_query", "room_in_box", "triangle_boxes", "triangle_size"]
 
 #: A crop winding number at least this far from 1/2 decides inside / outside without the whole skin.
 SURE = 0.3
@@ -73,12 +73,36 @@ class Crop:
         return np.minimum(self.rest_lo, crop_points.min(axis=0)), np.maximum(self.rest_hi, crop_points.max(axis=0))
 
 
-def crop_triangles(points: np.ndarray, triangles: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> Crop:
-    """Crop the skin ``(points (n, 3), triangles (m, 3))`` to the triangles whose box meets ``[lo, hi]``."""
+def triangle_boxes(points: np.ndarray, triangles: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(m, 3) lower and upper corners of each triangle's bounding box."""
+    p0, p1, p2 = points[triangles[:, 0]], points[triangles[:, 1]], points[triangles[:, 2]]
+    return np.minimum(np.minimum(p0, p1), p2), np.maximum(np.maximum(p0, p1), p2)
+
+
+def triangle_size(boxes: tuple[np.ndarray, np.ndarray]) -> float:
+    """Diagonal of the largest triangle box (at least the longest edge); 0.0 without triangles."""
+    lo, hi = boxes
+    if len(lo) == 0:
+        return 0.0
+    return float(np.sqrt(np.square(hi - lo).sum(axis=1).max()))
+
+
+def crop_triangles(
+    points: np.ndarray,
+    triangles: np.ndarray,
+    lo: np.ndarray,
+    hi: np.ndarray,
+    boxes: tuple[np.ndarray, np.ndarray] | None = None,
+) -> Crop:
+    """Crop the skin ``(points (n, 3), triangles (m, 3))`` to the triangles whose box meets ``[lo, hi]``.
+
+    ``points`` may hold points no triangle uses (a mesh's interior nodes): they are in no crop and not
+    in the rest. ``boxes`` are the :func:`triangle_boxes`, when known.
+    """
     lo = np.asarray(lo, dtype=np.float64)
     hi = np.asarray(hi, dtype=np.float64)
-    corners = points[triangles]
-    keep = np.all(corners.min(axis=1) <= hi, axis=1) & np.all(corners.max(axis=1) >= lo, axis=1)
+    tri_lo, tri_hi = triangle_boxes(points, triangles) if boxes is None else boxes
+    keep = np.all(tri_lo <= hi, axis=1) & np.all(tri_hi >= lo, axis=1)
     triangle_ids = np.flatnonzero(keep).astype(np.int64)
     kept = triangles[triangle_ids]
     point_ids, local = np.unique(kept, return_inverse=True)
@@ -86,25 +110,16 @@ def crop_triangles(points: np.ndarray, triangles: np.ndarray, lo: np.ndarray, hi
     local_triangles = local.reshape(-1, 3).astype(np.int64)
     triangle_map = np.full(len(triangles), -1, dtype=np.int64)
     triangle_map[triangle_ids] = np.arange(len(triangle_ids), dtype=np.int64)
-    # a point is core when no triangle outside the crop uses it
-    outside = np.zeros(len(points), dtype=bool)
-    outside[triangles[~keep].ravel()] = True
-    core = ~outside[point_ids]
-    rest = np.ones(len(points), dtype=bool)
+    # a point is core when no triangle outside the crop uses it; the rest are the others' points
+    rest = np.zeros(len(points), dtype=bool)
+    rest[triangles[~keep].ravel()] = True
+    core = ~rest[point_ids]
     rest[point_ids] = False
     if rest.any():
         rest_lo, rest_hi = points[rest].min(axis=0), points[rest].max(axis=0)
     else:
         rest_lo, rest_hi = np.full(3, np.inf), np.full(3, -np.inf)
     return Crop(point_ids, local_triangles, triangle_ids, triangle_map, core, lo, hi, rest_lo, rest_hi)
-
-
-def longest_edge(points: np.ndarray, triangles: np.ndarray) -> float:
-    """Length of the longest triangle edge (0.0 without triangles)."""
-    if len(triangles) == 0:
-        return 0.0
-    p = points[triangles]
-    return float(np.sqrt(max(float((np.square(p[:, k] - p[:, k - 1])).sum(axis=1).max()) for k in range(3))))
 
 
 def room_in_box(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:

@@ -166,13 +166,13 @@ def _crossings(
 def _pair_box(x: Skin | SkinSource, y: Skin | SkinSource, reach: float) -> tuple[np.ndarray, np.ndarray]:
     """The crop box of a pair: the overlap of the two boxes grown by ``reach``, then by a margin.
 
-    The margin (the overlap's largest extent, two of the longest edges and ``reach``) keeps the
+    The margin (the overlap's largest extent, twice the largest triangle and ``reach``) keeps the
     samples that can be short (all inside the grown overlap) and their parents well inside the crop.
     """
     bx, by = x.bounds, y.bounds
     lo = np.maximum(bx[0], by[0]) - reach
     hi = np.minimum(bx[1], by[1]) + reach
-    longest = max(x.longest_edge, y.longest_edge)
+    longest = max(x.triangle_size, y.triangle_size)
     margin = float(np.maximum(hi - lo, 0.0).max()) + 2.0 * longest + reach
     return lo - margin, hi + margin
 

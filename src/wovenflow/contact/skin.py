@@ -13,7 +13,7 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import cKDTree
 
-from wovenflow.contact.crop import SkinProbe, longest_edge
+from wovenflow.contact.crop import SkinProbe, triangle_boxes, triangle_size
 from wovenflow.data.surfaces import TowSurface
 from wovenflow.data.towmesh import TowMesh
 
@@ -77,9 +77,14 @@ class Skin:
         return np.stack([self.points.min(axis=0), self.points.max(axis=0)])
 
     @cached_property
-    def longest_edge(self) -> float:
-        """Length of the longest triangle edge."""
-        return longest_edge(self.points, self.triangles)
+    def triangle_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(t, 3) lower and upper corners of each triangle's bounding box."""
+        return triangle_boxes(self.points, self.triangles)
+
+    @cached_property
+    def triangle_size(self) -> float:
+        """Diagonal of the largest triangle box (at least the longest edge)."""
+        return triangle_size(self.triangle_boxes)
 
     def limits(self, which: np.ndarray, probe: SkinProbe | None = None) -> np.ndarray:
         """Largest total displacement (length) of the points ``which``: fraction x local thickness.
@@ -323,9 +328,14 @@ class SkinSource:
         return np.stack([points.min(axis=0), points.max(axis=0)])
 
     @cached_property
-    def longest_edge(self) -> float:
-        """Length of the longest triangle edge."""
-        return longest_edge(self.points, self.triangles)
+    def triangle_boxes(self) -> tuple[np.ndarray, np.ndarray]:
+        """(t, 3) lower and upper corners of each triangle's bounding box."""
+        return triangle_boxes(self.points, self.triangles)
+
+    @cached_property
+    def triangle_size(self) -> float:
+        """Diagonal of the largest triangle box (at least the longest edge)."""
+        return triangle_size(self.triangle_boxes)
 
     def part(self, point_ids: np.ndarray, triangles: np.ndarray) -> Skin:
         """The skin of some triangles (indices into the sorted ``point_ids``), as :func:`skin_part` gives it."""

@@ -7,8 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from wovenflow.contact.checks import closed_skin
-from wovenflow.contact.crop import crop_triangles, cropped_query, longest_edge
+from wovenflow.contact.crop import crop_triangles, cropped_query, triangle_boxes, triangle_size
 from wovenflow.contact.depenetrate import ordered_neighbours
 from wovenflow.contact.params import read_params
 from wovenflow.data.contact import TowTouch
@@ -35,17 +34,20 @@ def _face_node_table(mesh: TowMesh) -> np.ndarray:
     return table
 
 
-def _distances(query: np.ndarray, points: np.ndarray, triangles: np.ndarray, dc: float) -> tuple[np.ndarray, np.ndarray]:
+def _distances(
+    query: np.ndarray, points: np.ndarray, triangles: np.ndarray, boxes: tuple[np.ndarray, np.ndarray], dc: float
+) -> tuple[np.ndarray, np.ndarray]:
     """Distance (k,) of the nodes to a neighbour's closed skin, and which are near (within dc, or inside).
 
-    The skin is cropped to the box of the nodes grown by a margin (their largest extent, ``dc`` and two
-    of the longest edges), which holds the nearest triangle of every node that matters;
-    :func:`cropped_query` answers the others on the whole skin, so the result is the whole skin's.
+    The skin (``triangles`` into ``points``, their :func:`triangle_boxes`) is cropped to the box of the
+    nodes grown by a margin (their largest extent, ``dc`` and twice the largest triangle), which holds
+    the nearest triangle of every node that matters; :func:`cropped_query` answers the others on the
+    whole skin, so the result is the whole skin's.
     """
     lo, hi = query.min(axis=0), query.max(axis=0)
-    margin = float(np.ptp(query, axis=0).max()) + dc + 2.0 * longest_edge(points, triangles)
+    margin = float(np.ptp(query, axis=0).max()) + dc + 2.0 * triangle_size(boxes)
     lo, hi = lo - margin, hi + margin
-    crop = crop_triangles(points, triangles, lo, hi)
+    crop = crop_triangles(points, triangles, lo, hi, boxes)
     distance, state, _ = cropped_query(
         query, points[crop.point_ids], crop.triangles, lo, hi,
         lambda: (points, triangles, crop.triangle_map), want_inside=lambda d: d > dc,
@@ -89,16 +91,20 @@ def detect_touch(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mapping[s
     for other in ordered_neighbours(mesh.name, neighbours, lambda t: t.name):
         if not p.counts(mesh.role, other.role):
             continue
-        points, triangles = closed_skin(other)
-        if not (np.all(points.min(axis=0) <= hi) and np.all(points.max(axis=0) >= lo)):
+        # the neighbour's skin triangles on its nodes (interior nodes unused: the queries ignore them)
+        points = np.asarray(other.nodes, dtype=np.float64)
+        triangles = np.asarray(other.skin_triangles()[0], dtype=np.int64)
+        boxes = triangle_boxes(points, triangles)
+        skin_lo, skin_hi = boxes[0].min(axis=0), boxes[1].max(axis=0)
+        if not (np.all(skin_lo <= hi) and np.all(skin_hi >= lo)):
             continue
         distance = np.full(len(mesh.nodes), np.inf)
-        box_lo, box_hi = points.min(axis=0) - dc, points.max(axis=0) + dc
+        box_lo, box_hi = skin_lo - dc, skin_hi + dc
         local = skin_ids[np.all((mesh.nodes[skin_ids] >= box_lo) & (mesh.nodes[skin_ids] <= box_hi), axis=1)]
         if len(local) == 0:
             continue
         near = np.zeros(len(mesh.nodes), dtype=bool)
-        distance[local], near[local] = _distances(mesh.nodes[local], points, triangles, dc)
+        distance[local], near[local] = _distances(mesh.nodes[local], points, triangles, boxes, dc)
         face_near = np.where(valid, near[np.where(valid, faces, 0)], False).sum(axis=1)
         touching = face_near >= 3
         if not touching.any():

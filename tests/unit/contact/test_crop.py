@@ -32,7 +32,7 @@ EVERYWHERE = (np.full(3, -np.inf), np.full(3, np.inf))
 def _whole_skins(monkeypatch: pytest.MonkeyPatch) -> None:
     """Run the pair solves and touch queries on the whole skins (no crop), as before cropping."""
     monkeypatch.setattr(pairs, "_solve", functools.partial(pairs._solve, crop=False))
-    monkeypatch.setattr(touch, "crop_triangles", lambda p, t, lo, hi: crop_triangles(p, t, *EVERYWHERE))
+    monkeypatch.setattr(touch, "crop_triangles", lambda p, t, lo, hi, boxes=None: crop_triangles(p, t, *EVERYWHERE))
 
 
 def _crossing():
@@ -194,8 +194,8 @@ def test_pushed_orthogonal_weave_gives_the_whole_skin_results(tmp_path, monkeypa
                  "geometry.generator.moves={warp_0_0: [0, 0, -0.03], weft_1_2: [0, 0, -0.03]}"]
     kept = []
 
-    def counting(points, triangles, lo, hi):
-        crop = crop_triangles(points, triangles, lo, hi)
+    def counting(points, triangles, lo, hi, boxes=None):
+        crop = crop_triangles(points, triangles, lo, hi, boxes)
         kept.append((len(crop.triangles), len(triangles)))
         return crop
 
