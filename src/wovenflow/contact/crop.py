@@ -12,6 +12,11 @@ and give the whole skin's answer:
   the winding number of the crop (an open patch: it lacks the solid angle of the cut-off part, small seen
   from well inside the box) decides when it is at least :data:`SURE` away from 1/2; the few left take the
   whole skin's winding number, as before.
+
+The nearest triangle is a nearest triangle of the whole skin; where a query is equally near several
+(on their shared edge or corner) libigl's tree order picks one, and the crop's tree may pick another of
+them, as a change far away in the whole skin could before. The pair solve uses that triangle's normal,
+so such a tie can change a move by a rounding error (see ``tests/unit/contact/test_crop.py``).
 """
 
 from __future__ import annotations

@@ -13,6 +13,12 @@ distance, negative inside), at ``max_iterations``, or when every wanted move is 
 
 Across neighbours a tow takes, per point, the largest of its pair displacements (all along the same
 direction), which keeps every pair's separation.
+
+Each pair solve runs on the two skins cropped to the pair's box (the overlap of their bounding boxes,
+grown by a margin; :mod:`wovenflow.contact.crop`), so its cost follows the size of the overlap, not the
+length of the tows. The crop gives the whole skins' answers: every query it cannot answer exactly goes to
+the whole skin, and a solve that leaves the crop's exact region (a moved point outside the core, a skin
+growing out of its box, a nearest triangle outside the crop) is solved again on the whole skins.
 """
 
 from __future__ import annotations
@@ -309,7 +315,8 @@ def pair_displacements(
     -------
     own_moves : (v_own,) float64
     other_moves : (v_other,) float64
-        Magnitudes along each skin's ``direction``, at most its ``limit``.
+        Magnitudes along each skin's ``direction``, at most its ``limit`` (for a
+        :class:`~wovenflow.contact.skin.SkinSource`, indexed like its ``points``).
     result : PairResult
         In canonical (name) order: ``first`` belongs to the smaller name.
 
