@@ -156,13 +156,34 @@ def _level_asks(
     return need, passed
 
 
+def _near_edges(points: np.ndarray, edges: np.ndarray, sd: np.ndarray, cuts: tuple[int, ...], slack: float) -> np.ndarray:
+    """Ids of the edges that may touch the other skin: some sample within a quarter of the edge length.
+
+    Every point of an edge lies within a quarter of its length of one of its samples (its two ends and
+    its midpoint), so an edge all of whose samples are farther from the other skin cannot cross it.
+    Samples out of reach (``inf``) are unknown: their edges stay.
+    """
+    ends = sd[cuts[0] : cuts[1]]
+    a, b, mid = np.abs(ends[edges[:, 0]]), np.abs(ends[edges[:, 1]]), np.abs(sd[cuts[1] : cuts[2]])
+    length = np.linalg.norm(points[edges[:, 1]] - points[edges[:, 0]], axis=1)
+    unknown = ~(np.isfinite(a) & np.isfinite(b) & np.isfinite(mid))
+    close = np.minimum(np.minimum(a, b), mid) <= 0.25 * length * (1.0 + 1e-6) + slack
+    return np.flatnonzero(unknown | close)
+
+
 def _crossings(
-    cx: np.ndarray, ex: np.ndarray, tx: np.ndarray, cy: np.ndarray, ey: np.ndarray, ty: np.ndarray, bump: float
+    sides: tuple[tuple[np.ndarray, Skin, np.ndarray], tuple[np.ndarray, Skin, np.ndarray]], bump: float
 ) -> tuple[np.ndarray, np.ndarray]:
-    """Retreat ``bump`` for every point of an edge or triangle involved in a crossing of the two skins."""
+    """Retreat ``bump`` for every point of an edge or triangle involved in a crossing of the two skins.
+
+    ``sides`` holds, per skin, its current points, the skin and its samples' signed distances to the other.
+    """
+    (cx, x, sdx), (cy, y, sdy) = sides
     nx = np.zeros(len(cx))
     ny = np.zeros(len(cy))
-    for (pe, e, po, t, ne, nt) in ((cx, ex, cy, ty, nx, ny), (cy, ey, cx, tx, ny, nx)):
+    slack = 1e-6 * max(x.triangle_size, y.triangle_size)
+    for (pe, skin, sd, po, t, ne, nt) in ((cx, x, sdx, cy, y.triangles, nx, ny), (cy, y, sdy, cx, x.triangles, ny, nx)):
+        e = skin.edges[_near_edges(pe, skin.edges, sd, skin.cuts, slack)]
         edge_ids, tri_ids = crossing_edges(pe, e, po, t)
         ne[e[edge_ids].ravel()] = bump
         nt[t[tri_ids].ravel()] = bump
@@ -213,8 +234,8 @@ def _check(side: Side, bounds: tuple[np.ndarray, np.ndarray], moves: np.ndarray)
 
 def _solve_sides(sx: Side, sy: Side, target: float, overshoot: float, max_iterations: int) -> PairResult:
     x, y = sx.part, sy.part
-    px, wx, cuts_x, ex = x.parents, x.weights, x.cuts, x.edges
-    py, wy, cuts_y, ey = y.parents, y.weights, y.cuts, y.edges
+    px, wx, cuts_x = x.parents, x.weights, x.cuts
+    py, wy, cuts_y = y.parents, y.weights, y.cuts
     reach = target + overshoot
     lim_x = Limits(sx, sy.bounds, 4.0 * reach + 0.05 * float((sy.bounds[1] - sy.bounds[0]).min()))
     lim_y = Limits(sy, sx.bounds, 4.0 * reach + 0.05 * float((sx.bounds[1] - sx.bounds[0]).min()))
@@ -268,7 +289,7 @@ def _solve_sides(sx: Side, sy: Side, target: float, overshoot: float, max_iterat
             # between samples. The bump doubles while crossings persist, so a deep sliver clears fast.
             bump = 2.0 * overshoot * 2.0**streak
             streak += 1
-            nx, ny = _crossings(cx, ex, x.triangles, cy, ey, y.triangles, bump)
+            nx, ny = _crossings(((cx, x, sdx), (cy, y, sdy)), bump)
             clear = bool(np.all(sdx >= target) and np.all(sdy >= target))
             if clear and not (nx.any() or ny.any()):
                 converged = True
