@@ -20,6 +20,7 @@ import pytest
 from wovenflow.contact import depenetrate_mesh, depenetrate_surface, detect_touch, pairs, sides, touch
 from wovenflow.contact.checks import closed_skin
 from wovenflow.contact.crop import SkinProbe, crop_triangles, cropped_query
+from wovenflow.contact.crossing import crossing_edges
 from wovenflow.contact.inside import signed_distance_and_nearest
 from wovenflow.contact.skin import local_thickness, mesh_skin, surface_skin
 from wovenflow.engines.winding import point_mesh_distances
@@ -215,3 +216,22 @@ def test_pushed_orthogonal_weave_gives_the_whole_skin_results(tmp_path, monkeypa
                 assert _same(getattr(a, field), getattr(b, field)), (label, field)
         moved += int(label.startswith("mesh_depenetrate") and a.report["depenetration"]["nodes_moved"] > 0)
     assert moved >= 2
+
+
+def test_crossing_prefilter_keeps_every_crossing_edge():
+    warp, wefts = _crossing()
+    x = mesh_skin(warp, 0.5, "normal")
+    for weft, crossing in zip(wefts, (True, False), strict=True):
+        y = mesh_skin(weft, 0.5, "normal")
+        samples = np.einsum("sk,skj->sj", x.weights, x.points[x.parents])
+        sd = np.full(len(samples), np.inf)
+        near = np.flatnonzero(np.all((samples >= y.bounds[0] - 0.1) & (samples <= y.bounds[1] + 0.1), axis=1))
+        sd[near] = pairs.signed_distances(samples[near], y.points, y.triangles)
+        everything, _ = crossing_edges(x.points, x.edges, y.points, y.triangles)
+        kept = pairs._near_edges(x.points, x.edges, sd, x.cuts, 0.0)
+        assert (len(everything) > 0) == crossing
+        assert np.all(np.isin(everything, kept))
+        ends, mids = sd[x.cuts[0] : x.cuts[1]], sd[x.cuts[1] : x.cuts[2]]
+        known = np.isfinite(ends[x.edges[:, 0]]) & np.isfinite(ends[x.edges[:, 1]]) & np.isfinite(mids)
+        # of the edges in reach of the weft, only those close to its skin stay
+        assert np.count_nonzero(known[kept]) < 0.5 * np.count_nonzero(known)
