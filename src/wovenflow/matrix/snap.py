@@ -160,7 +160,8 @@ def curve_cavity_midsides(
     fTetWild's surface is a coarser triangulation than the skins, so on convex tows its flat facets
     cut inside the tow (measured: tows about 1 % too small at epsilon 2e-3). Quadratic tets can follow
     the skin: each midside node of a cavity face goes to the closest skin point when that is within
-    ``limit``; a move that would make a Jacobian non-positive is undone.
+    ``limit``; a move that would make a Jacobian non-positive is undone (repeatedly, until every tet is
+    valid).
 
     Parameters
     ----------
@@ -198,13 +199,19 @@ def curve_cavity_midsides(
         distance, _, closest = point_mesh_distances(v, f, nodes[ids])
         near = distance <= limit
         moved[ids[near]] = closest[near]
+    # undo the midside moves of every tet left with a non-positive Jacobian, again and again: restoring
+    # a shared midside can spoil a neighbour, but each round restores more nodes and the all-straight
+    # mesh is valid (its corner tets have positive volume), so this ends
     undone = 0
-    for _ in range(5):
+    while True:
         _, det = tet10_volumes(moved, tets10)
         bad = np.flatnonzero(det <= 0)
         if not len(bad):
             break
         ids = np.unique(tets10[bad, 4:])
+        ids = ids[np.any(moved[ids] != nodes[ids], axis=1)]
+        if not len(ids):
+            break  # straight and still not positive: the caller's check reports it
         undone += len(ids)
         moved[ids] = nodes[ids]
     shift = np.linalg.norm(moved - nodes, axis=1)
