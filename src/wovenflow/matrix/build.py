@@ -165,6 +165,7 @@ def matrix_mesh(
         new_id = np.full(len(tets), -1, dtype=np.int64)
         new_id[kept] = np.arange(len(kept))
         fixed = face_midsides(tets10, new_id[element[on_domain]], face[on_domain])  # keep domain faces flat
+        straight_nodes = nodes
         nodes, curve_report = curve_cavity_midsides(
             nodes, tets10, new_id[element[cav]], face[cav], owner[cav], clipped, limit, fixed=fixed
         )
@@ -175,8 +176,16 @@ def matrix_mesh(
             )
             curve_report.update({f"domain_{k}": v for k, v in domain_curve.items()})
         volumes, det = tet10_volumes(nodes, matrix_tets)
-        if len(det) and det.min() <= 0:
-            raise MeshQualityError(f"{int((det <= 0).sum())} curved matrix tets have a non-positive Jacobian")
+        # a tet left straight was checked above by its corner volume; its sampled det J can still round to
+        # <= 0 when that volume is tiny (a near-flat fTetWild sliver), so only curved tets are judged here
+        moved = np.any(nodes != straight_nodes, axis=1)
+        curved = moved[matrix_tets[:, 4:]].any(axis=1)
+        if np.any(curved & (det <= 0)):
+            raise MeshQualityError(f"{int((curved & (det <= 0)).sum())} curved matrix tets have a non-positive Jacobian")
+        flat = ~curved & (det <= 0)
+        if flat.any():  # use the exact corner volumes for those
+            volumes = np.where(flat, tet_volumes(straight_nodes, matrix_tets), volumes)
+        curve_report["straight_tets_det_rounding"] = int(flat.sum())
 
     cav_e, cav_f = [], []
     for i in range(len(tows)):
