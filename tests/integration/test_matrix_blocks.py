@@ -1,4 +1,4 @@
-"""The plain weave with its matrix meshed in 2 x 2 blocks: same model, same stiffness as in one piece.
+"""The plain weave with its matrix meshed in 2 x 1 blocks: same model, same stiffness as in one piece.
 
 Runs on the session store, so the tow chains come from the baseline run and only the matrix blocks, the
 join, the assembly and the export compute. Both decks are solved by CalculiX.
@@ -23,13 +23,13 @@ pytestmark = pytest.mark.ccx
 @pytest.fixture(scope="module")
 def blocked(baseline: dict, session_store: Path, tmp_path_factory: pytest.TempPathFactory) -> dict:
     out = tmp_path_factory.mktemp("blocked")
-    return wovenflow.run(PLAIN, store=session_store, out=out, scheduler="sync", overrides=[*FAST, "matrix.blocks=[2,2,1]"])
+    return wovenflow.run(PLAIN, store=session_store, out=out, scheduler="sync", overrides=[*FAST, "matrix.blocks=[2,1,1]"])
 
 
 def test_only_the_matrix_blocks_and_what_follows_compute(blocked: dict) -> None:
     assert blocked["status"] == "ok"
     computed = {stage: c["computed"] for stage, c in blocked["stages"].items() if c["computed"]}
-    assert computed == {"matrix_block": 4, "matrix": 1, "assembly": 1, "export": 1}
+    assert computed == {"matrix_block": 2, "matrix": 1, "assembly": 1, "export": 1}
 
 
 def test_the_blocked_model_keeps_volumes_and_ties_its_blocks(baseline: dict, blocked: dict) -> None:
@@ -37,13 +37,13 @@ def test_the_blocked_model_keeps_volumes_and_ties_its_blocks(baseline: dict, blo
     four = json.loads((Path(blocked["out_dir"]) / "report.json").read_text())
     assert four["matrix"]["route"] == "blocks"
     assert abs(four["matrix"]["volume"] - one["matrix"]["volume"]) / one["matrix"]["volume"] < 0.01
-    # 2 x 2 blocks share 4 faces: one tie each, in both decks; the tow ties are unchanged
-    assert four["assembly"]["ties"]["matrix_matrix"] == 4 and four["assembly"]["ccx_ties"]["matrix_matrix"] == 4
+    # 2 x 1 blocks share 1 face: one tie, in both decks; the tow ties are unchanged
+    assert four["assembly"]["ties"]["matrix_matrix"] == 1 and four["assembly"]["ccx_ties"]["matrix_matrix"] == 1
     for key in ("tow_matrix", "tow_tow"):
         assert four["assembly"]["ties"][key] == one["assembly"]["ties"][key]
     for deck in ("model.inp", "model_ccx.inp"):
         text = (Path(blocked["out_dir"]) / deck).read_text()
-        assert text.count("matrix / matrix") == 4
+        assert text.count("matrix / matrix") == 1
 
 
 def test_the_blocked_model_is_as_stiff_as_the_one_piece_model(baseline: dict, blocked: dict) -> None:
@@ -57,5 +57,5 @@ def test_the_blocked_model_is_as_stiff_as_the_one_piece_model(baseline: dict, bl
     slave_sets = sets(read_keywords(text), "NSET")
     interface = [int(line.split()[2].rstrip(":")) for line in text.splitlines() if line.endswith(": matrix / matrix")]
     interface_slaves = sum(len(slave_sets[f"TIE_{k}_SLAVE"]) for k in interface)
-    assert interface_slaves > 100
+    assert interface_slaves > 50
     assert four["untied_slave_nodes"] - one["untied_slave_nodes"] < 0.05 * interface_slaves

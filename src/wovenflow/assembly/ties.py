@@ -76,8 +76,8 @@ def cohesive_master(skins: Sequence[TowSkin], tow: int, partner: int, matrix: Ma
 def block_ties(matrix: MatrixMesh) -> list[Tie]:
     """Ties between the blocks of a matrix meshed block by block (tow and partner -1: matrix / matrix).
 
-    Slave: every node (corners and midsides) of the faces of the finer interface side; master: the
-    faces of the other side. Matrix nodes and tets come first in the model's numbering, so the ids need
+    Slave: every node (corners and midsides) of the faces of the interface side of the higher block;
+    master: the faces of the other side. Matrix nodes and tets come first in the model's numbering, so the ids need
     no offset.
     """
     ties: list[Tie] = []

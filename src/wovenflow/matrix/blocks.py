@@ -6,7 +6,7 @@ task: :func:`block_matrix_mesh` runs the one-piece mesher (:func:`wovenflow.matr
 on the block box and the tows that reach into it, with the envelope kept at the same absolute size as for
 the whole domain. :func:`join_blocks` stacks the block meshes into one :class:`MatrixMesh`. The blocks'
 meshes do not match on the faces they share, so those faces become pairs of interface sides
-(``interface_pairs``) that the assembly ties, the finer side slave.
+(``interface_pairs``) that the assembly ties, the block of higher index slave (so chains of ties are acyclic).
 """
 
 from __future__ import annotations
@@ -152,7 +152,7 @@ def join_blocks(
         Nodes and tets of all blocks (block by block, not merged: the block meshes do not match on
         their shared faces); cavities per tow over all blocks; boundary sides ``x-`` ... ``z+`` of the
         domain followed by the interface sides ``block{b}:{side}``; ``interface_pairs`` (slave, master)
-        with the side of more faces (the finer) as slave; ``block_of_tet``.
+        with the side of the higher block index as slave; ``block_of_tet``.
 
     Raises
     ------
@@ -234,7 +234,9 @@ def join_blocks(
                 if n_mine or n_theirs:  # matrix on one side only: the tows fill the other (cannot be tied)
                     empty_interfaces.append(f"block {b} {side}")
                 continue
-            pairs.append((mine, theirs) if n_mine >= n_theirs else (theirs, mine))
+            # the block of higher index is the slave: every tie then points to lower blocks, so the
+            # solver's chains of tied nodes (where three or four blocks meet) never close into a cycle
+            pairs.append((theirs, mine))
 
     tow_region_tets, tow_region_id = [np.zeros((0, 10), np.int64)], [np.zeros(0, np.int64)]
     for b, mesh in enumerate(blocks):

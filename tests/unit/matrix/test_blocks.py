@@ -83,9 +83,10 @@ def test_interfaces_are_flat_matching_face_sets_on_the_shared_plane(case, pairs,
     for slave, master in joined.interfaces():
         cs, ns, a_s = _side_faces(joined, slave)
         cm, nm, a_m = _side_faces(joined, master)
-        assert len(a_s) >= len(a_m) > 0  # the finer side is the slave
+        assert len(a_s) > 0 and len(a_m) > 0
         axis = "xyz".index(slave.split(":")[1][0])
         block = int(slave.split(":")[0].removeprefix("block"))
+        assert block > int(master.split(":")[0].removeprefix("block"))  # ties point to lower blocks: no cycles
         plane = boxes[block][1 if slave.endswith("+") else 0, axis]
         # snapped onto the plane, except the few nodes fTetWild left farther than the snap limit
         for centroids in (cs, cm):
