@@ -11,6 +11,7 @@ meshes do not match on the faces they share, so those faces become pairs of inte
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from time import perf_counter
@@ -106,11 +107,7 @@ def block_matrix_mesh(
     mesh = matrix_mesh(inside, block, local, scratch_dir)
     report = {**mesh.report, "block": index, "block_grid": list(np.unravel_index(index, counts[::-1])[::-1]),
               "block_box": box.tolist()}
-    return MatrixMesh(
-        mesh.nodes, mesh.tets, mesh.cavity_tows, mesh.cavity_element, mesh.cavity_face, mesh.cavity_offsets,
-        mesh.boundary_sides, mesh.boundary_element, mesh.boundary_face, mesh.boundary_offsets,
-        mesh.tow_region_tets, mesh.tow_region_id, report,
-    )
+    return dataclasses.replace(mesh, report=report)
 
 
 def interface_side(block: int, side: str) -> str:

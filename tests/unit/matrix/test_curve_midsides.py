@@ -33,8 +33,7 @@ def test_every_tet_stays_valid(seed, radius, count):
     element, face = boundary_faces(tets10[:, :4])
     sphere = trimesh.creation.icosphere(subdivisions=2, radius=radius)
     skin = (np.asarray(sphere.vertices) + 0.5, np.asarray(sphere.faces, dtype=np.int64))
-    curved, report = curve_cavity_midsides(nodes, tets10, element, face, np.zeros(len(face), dtype=np.int64), [skin], limit=10.0)
+    curved, _ = curve_cavity_midsides(nodes, tets10, element, face, np.zeros(len(face), dtype=np.int64), [skin], limit=10.0)
     _, det = tet10_volumes(curved, tets10)
     assert det.min() > 0
-    assert np.array_equal(curved[:, :][np.unique(tets10[:, :4])], nodes[np.unique(tets10[:, :4])])  # corners never move
-    assert report["midside_undone"] >= 0
+    assert np.array_equal(curved[np.unique(tets10[:, :4])], nodes[np.unique(tets10[:, :4])])  # corners never move
