@@ -16,12 +16,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
+from scipy.spatial import cKDTree
 
 from wovenflow.assembly.skins import TowSkin
 from wovenflow.data import MatrixMesh
 from wovenflow.data.elements import TET4_FACES, TET10_EDGES
 
-__all__ = ["Tie", "block_ties", "ccx_ties", "cohesive_master", "mean_edge"]
+__all__ = ["Tie", "block_ties", "ccx_ties", "cohesive_master", "mean_edge", "points_over_triangles"]
 
 #: (tow, partner, slave nodes, master elements, master faces, slave_is_tow)
 Tie = tuple[int, int, np.ndarray, np.ndarray, np.ndarray, int]
@@ -73,22 +74,57 @@ def cohesive_master(skins: Sequence[TowSkin], tow: int, partner: int, matrix: Ma
     return other.element[rows], other.face[rows], exact
 
 
-def block_ties(matrix: MatrixMesh) -> list[Tie]:
+def block_ties(matrix: MatrixMesh, *, in_face_tolerance: float = 1e-3) -> list[Tie]:
     """Ties between the blocks of a matrix meshed block by block (tow and partner -1: matrix / matrix).
 
-    Slave: every node (corners and midsides) of the faces of the interface side of the higher block;
-    master: the faces of the other side. Matrix nodes and tets come first in the model's numbering, so the ids need
-    no offset.
+    Slave: the nodes (corners and midsides) of the faces of the interface side of the higher block that
+    lie over a face of the other side; master: the faces of the other side. A slave-side node on the rim
+    where the plane meets a tow cavity can lie over the other block's cavity hole instead (each block meshes
+    the cavity on its own); such a node has no master face, so it is left out here and its cavity tie
+    takes it. ``in_face_tolerance`` is the barycentric margin (dimensionless) by which a node may lie
+    outside a master triangle and still count as over it. Matrix nodes and tets come first in the model's
+    numbering, so the ids need no offset.
     """
     ties: list[Tie] = []
     for slave_side, master_side in matrix.interfaces():
         elements, faces = matrix.boundary(slave_side)
         tets = matrix.tets[elements]
-        nodes = np.concatenate([np.take_along_axis(tets, TET4_FACES[faces], axis=1),
-                                np.take_along_axis(tets, TET10_FACE_MIDS[faces], axis=1)], axis=1)
+        nodes = np.unique(np.concatenate([np.take_along_axis(tets, TET4_FACES[faces], axis=1),
+                                          np.take_along_axis(tets, TET10_FACE_MIDS[faces], axis=1)], axis=1))
         m_elements, m_faces = matrix.boundary(master_side)
-        ties.append((-1, -1, np.unique(nodes), m_elements.astype(np.int64), m_faces.astype(np.int64), 0))
+        m_triangles = matrix.nodes[np.take_along_axis(matrix.tets[m_elements], TET4_FACES[m_faces], axis=1)]
+        covered = points_over_triangles(matrix.nodes[nodes], m_triangles, in_face_tolerance)
+        ties.append((-1, -1, nodes[covered], m_elements.astype(np.int64), m_faces.astype(np.int64), 0))
     return ties
+
+
+def points_over_triangles(points: np.ndarray, triangles: np.ndarray, tolerance: float) -> np.ndarray:
+    """Which ``points`` (n, 3) project into one of the near-coplanar ``triangles`` (m, 3, 3), as (n,) bool.
+
+    The triangles lie in one plane normal to a coordinate axis (a block interface); both are projected onto
+    that plane. A point counts as inside when its smallest barycentric coordinate is at least ``-tolerance``.
+    """
+    if not len(points) or not len(triangles):
+        return np.zeros(len(points), dtype=bool)
+    normals = np.cross(triangles[:, 1] - triangles[:, 0], triangles[:, 2] - triangles[:, 0])
+    axis = int(np.argmax(np.abs(normals).sum(axis=0)))
+    keep = [a for a in range(3) if a != axis]
+    tri2, pts2 = triangles[:, :, keep], points[:, keep]
+    centroids = tri2.mean(axis=1)
+    reach = float(np.linalg.norm(tri2 - centroids[:, None, :], axis=2).max()) * (1.0 + 2.0 * tolerance) + 1e-12
+    tree = cKDTree(centroids)
+    inside = np.zeros(len(points), dtype=bool)
+    for i, candidates in enumerate(tree.query_ball_point(pts2, reach)):
+        if not candidates:
+            continue
+        t = tri2[candidates]
+        e1, e2, d = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0], pts2[i] - t[:, 0]
+        det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        ok = np.abs(det) > 0
+        u = np.where(ok, (d[:, 0] * e2[:, 1] - d[:, 1] * e2[:, 0]) / np.where(ok, det, 1.0), -np.inf)
+        v = np.where(ok, (e1[:, 0] * d[:, 1] - e1[:, 1] * d[:, 0]) / np.where(ok, det, 1.0), -np.inf)
+        inside[i] = bool(np.any(np.minimum(np.minimum(u, v), 1.0 - u - v) >= -tolerance))
+    return inside
 
 
 def ccx_ties(skins: Sequence[TowSkin], matrix: MatrixMesh, names: Sequence[str], points: np.ndarray) -> list[Tie]:
