@@ -62,8 +62,10 @@ def open_scheduler(scheduler: str, workers: int) -> Iterator[Any]:
         os.environ.setdefault("PYTHONHASHSEED", "6640")  # what dask sets for its own pools
         pool = ProcessPoolExecutor(workers, mp_context=get_context(),
                                    initializer=partial(initialize_worker_process, user_initializer=None))
+        # chunksize 1: dask's default hands a worker 6 ready tasks at once, run one after another, so two long
+        # tasks could queue in one worker while the other idled
         try:
-            yield lambda graph, keys: multiprocessing_get(graph, keys, num_workers=workers, pool=pool)
+            yield lambda graph, keys: multiprocessing_get(graph, keys, num_workers=workers, pool=pool, chunksize=1)
         finally:
             pool.shutdown(wait=True, cancel_futures=True)
     elif scheduler == "distributed" or scheduler.startswith("tcp://"):

@@ -1,0 +1,21 @@
+"""The processes scheduler hands out one task at a time, so no task waits behind another in a worker's batch."""
+
+from __future__ import annotations
+
+from dask._task_spec import Task
+
+from wovenflow.runtime.schedulers import open_scheduler
+from wovenflow.testing.tasks import sleep_then_pid
+
+
+def test_two_long_tasks_ready_together_run_at_the_same_time_on_two_processes() -> None:
+    # six ready tasks, two of them long: dask's default batches of 6 put all of them in one worker, one after
+    # another, while the other worker idled (what left one core idle for 5 of the 22 minutes of the paper cell)
+    durations = {"long_a": 2.0, "long_b": 2.0, "short_a": 0.01, "short_b": 0.01, "short_c": 0.01, "short_d": 0.01}
+    graph = {key: Task(key, sleep_then_pid, key, seconds) for key, seconds in durations.items()}
+    with open_scheduler("processes", 2) as get:
+        get({"warm": Task("warm", sleep_then_pid, "warm", 0.0)}, ["warm"])  # both workers up before the clock matters
+        runs = {name: (pid, start, end) for name, pid, start, end in get(graph, list(graph))}
+    (pid_a, start_a, end_a), (pid_b, start_b, end_b) = runs["long_a"], runs["long_b"]
+    assert pid_a != pid_b
+    assert max(start_a, start_b) < min(end_a, end_b)  # they overlapped
