@@ -112,18 +112,19 @@ def points_over_triangles(points: np.ndarray, triangles: np.ndarray, tolerance: 
     tri2, pts2 = triangles[:, :, keep], points[:, keep]
     centroids = tri2.mean(axis=1)
     reach = float(np.linalg.norm(tri2 - centroids[:, None, :], axis=2).max()) * (1.0 + 2.0 * tolerance) + 1e-12
-    tree = cKDTree(centroids)
+    lists = cKDTree(centroids).query_ball_point(pts2, reach)
+    counts = np.fromiter(map(len, lists), dtype=np.int64, count=len(lists))
+    point_ids = np.repeat(np.arange(len(points)), counts)
+    t = tri2[np.fromiter((c for candidates in lists for c in candidates), dtype=np.int64, count=int(counts.sum()))]
+    e1, e2, d = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0], pts2[point_ids] - t[:, 0]
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    ok = np.abs(det) > 0
+    safe = np.where(ok, det, 1.0)
+    u = np.where(ok, (d[:, 0] * e2[:, 1] - d[:, 1] * e2[:, 0]) / safe, -np.inf)
+    v = np.where(ok, (e1[:, 0] * d[:, 1] - e1[:, 1] * d[:, 0]) / safe, -np.inf)
+    hit = np.minimum(np.minimum(u, v), 1.0 - u - v) >= -tolerance
     inside = np.zeros(len(points), dtype=bool)
-    for i, candidates in enumerate(tree.query_ball_point(pts2, reach)):
-        if not candidates:
-            continue
-        t = tri2[candidates]
-        e1, e2, d = t[:, 1] - t[:, 0], t[:, 2] - t[:, 0], pts2[i] - t[:, 0]
-        det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-        ok = np.abs(det) > 0
-        u = np.where(ok, (d[:, 0] * e2[:, 1] - d[:, 1] * e2[:, 0]) / np.where(ok, det, 1.0), -np.inf)
-        v = np.where(ok, (e1[:, 0] * d[:, 1] - e1[:, 1] * d[:, 0]) / np.where(ok, det, 1.0), -np.inf)
-        inside[i] = bool(np.any(np.minimum(np.minimum(u, v), 1.0 - u - v) >= -tolerance))
+    inside[point_ids[hit]] = True
     return inside
 
 
