@@ -78,19 +78,18 @@ def _now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
-def _estimate_guard(workflow: Workflow, store: ArtifactStore, nodes: Sequence[PlannedNode]) -> None:
-    """Refuse absurd sizes before the tow stages start (tows: from their extents; matrix: from the domain volume)."""
+def _estimate_guard(workflow: Workflow, store: ArtifactStore, nodes: Sequence[PlannedNode], neighbours: NeighbourGraph) -> None:
+    """Refuse absurd sizes before the tow stages start.
+
+    Tows: from the longest side of each tow's box (the neighbour graph's ``bounds``; the extent along a tow
+    running diagonally is up to sqrt(3) times more). Matrix: from the domain volume.
+    """
     import numpy as np
 
-    total = 0.0
-    for node in nodes:
-        if node.stage != "tow_surface" or not store.has(node.stage, node.key):
-            continue
-        arrays, _attrs = store.read(node.stage, node.key)
-        vertices = arrays["vertices"]
-        axis = np.asarray(arrays["major_axis"], dtype=float)
-        extent = float(np.ptp(vertices @ axis)) if len(vertices) else 0.0
-        total += (extent / workflow.tows.fiber_element_size + 1) * (workflow.tows.perimeter_seeds / 4) * workflow.tows.through_thickness
+    bounds = np.asarray(neighbours.bounds, dtype=float).reshape(-1, 2, 3)
+    extents = (bounds[:, 1] - bounds[:, 0]).max(axis=1) if len(bounds) else np.zeros(0)
+    tows = workflow.tows
+    total = float(((extents / tows.fiber_element_size + 1) * (tows.perimeter_seeds / 4) * tows.through_thickness).sum())
     if total > workflow.tows.max_elements:
         raise InputError(
             f"this would create about {total:.3g} tow elements, over tows.max_elements = {workflow.tows.max_elements:.3g}; "
@@ -381,8 +380,8 @@ def _run_attempt(
                 if "neighbours" not in state.located:  # some tows failed: the graph of the others
                     subset = [r for r in geometry_requests(wf, loaded.base_dir, good) if r.label == "neighbours"]
                     state.run(subset, get)
-                _estimate_guard(wf, store_obj, phase1.nodes)
                 neighbours: NeighbourGraph = decode(*store_obj.read(*state.located["neighbours"][:2]))
+                _estimate_guard(wf, store_obj, phase1.nodes, neighbours)
                 requests = [r for r in model_requests(wf, neighbours) if r.stage.name in wanted]
                 if failed:  # a partial model is never assembled: keep the per-tow chains only
                     requests = [r for r in requests if r.tow is not None]

@@ -53,10 +53,13 @@ _ENV: dict[str, str] = dict(os.environ)
 
 
 class _TreeMemory:
-    """Sample the summed RSS of a process and its descendants (psutil) until stopped; peak in MiB."""
+    """Sample the RSS of a process and its descendants (psutil) until stopped.
+
+    ``peak``: the largest sum over the tree, ``largest``: the largest single process, both in MiB.
+    """
 
     def __init__(self, pid: int, interval: float = 0.25) -> None:
-        self.pid, self.interval, self.peak = pid, interval, 0.0
+        self.pid, self.interval, self.peak, self.largest = pid, interval, 0.0, 0.0
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, daemon=True)
 
@@ -74,7 +77,9 @@ class _TreeMemory:
             try:
                 for proc in [root, *root.children(recursive=True)]:
                     with contextlib.suppress(psutil.Error):
-                        total += proc.memory_info().rss
+                        rss = proc.memory_info().rss
+                        total += rss
+                        self.largest = max(self.largest, rss / 2**20)
             except psutil.Error:
                 break
             self.peak = max(self.peak, total / 2**20)
@@ -101,8 +106,11 @@ def _process(cmd: list[str]) -> tuple[str, dict[str, float]]:
     if proc.returncode != 0:
         raise SystemExit(f"benchmark command failed ({proc.returncode}): {' '.join(cmd)}\n{err[-4000:]}")
     cpu = (after.ru_utime - before.ru_utime) + (after.ru_stime - before.ru_stime)
+    # ru_maxrss of RUSAGE_CHILDREN is the largest child of this whole script so far: this command's own only
+    # when it grew; otherwise the sampled largest process
+    largest = after.ru_maxrss / 1024 if after.ru_maxrss > before.ru_maxrss else memory.largest
     return out, {"wall_s": round(wall, 2), "cpu_s": round(cpu, 2),
-                 "peak_rss_mib": round(after.ru_maxrss / 1024, 1), "peak_tree_mib": round(memory.peak, 1)}
+                 "peak_rss_mib": round(largest, 1), "peak_tree_mib": round(memory.peak, 1)}
 
 
 def _wovenflow(command: str, workflow: Path, store: Path, out: Path, scheduler: str | None, workers: int | None,

@@ -11,7 +11,6 @@ from __future__ import annotations
 from collections.abc import Mapping
 
 import numpy as np
-from matplotlib.patches import Patch
 
 from wovenflow.data.contact import TowTouch
 from wovenflow.data.elements import TET4_FACES
@@ -30,6 +29,13 @@ _PARTNER_COLORS = ((0.84, 0.15, 0.16), (0.12, 0.47, 0.71), (1.0, 0.5, 0.05), (0.
                    (0.89, 0.47, 0.76), (0.74, 0.74, 0.13), (0.09, 0.75, 0.81), (0.17, 0.63, 0.17))
 #: Matrix tetrahedra drawn at most in the cut view; a slab next to the cut plane is kept beyond that.
 MAX_CUT_TETS = 250_000
+
+
+def _legend_patch(color: tuple[float, ...] | str, label: str) -> object:
+    """A legend entry of one colour (matplotlib is imported only when a picture is drawn)."""
+    from matplotlib.patches import Patch
+
+    return Patch(color=color, label=label)
 
 
 def tow_skin(mesh: TowMesh) -> tuple[np.ndarray, np.ndarray]:
@@ -53,7 +59,7 @@ def tows_picture(skins: Mapping[str, tuple[np.ndarray, np.ndarray]], roles: Mapp
     if points:
         draw_faces(ax, np.concatenate(points), np.concatenate(faces), np.concatenate(colors), Camera())
     present = sorted(set(roles.values()))
-    ax.legend(handles=[Patch(color=ROLE_COLORS.get(r, ROLE_COLORS["tow"]), label=f"{r} ({sum(v == r for v in roles.values())})") for r in present],
+    ax.legend(handles=[_legend_patch(color=ROLE_COLORS.get(r, ROLE_COLORS["tow"]), label=f"{r} ({sum(v == r for v in roles.values())})") for r in present],
               loc="upper left", frameon=False, fontsize=8)
     fig.suptitle(title or f"tows by role ({len(skins)} tows)", fontsize=10)
     return png_bytes(fig)
@@ -92,7 +98,7 @@ def profiles_picture(profiles: TowProfiles, mesh: TowMesh) -> bytes:
     ax.set_aspect("equal")
     ax.set_axis_off()
     handles, _ = ax.get_legend_handles_labels()
-    handles += [Patch(color=_AXIS_COLORS[a], label=f"material axis {a + 1}") for a in range(3)]
+    handles += [_legend_patch(color=_AXIS_COLORS[a], label=f"material axis {a + 1}") for a in range(3)]
     fig.legend(handles=handles, loc="lower left", ncol=4, frameon=False, fontsize=7)
     # the middle profile in its own frame (axes 2, 3)
     i = len(profiles.centroids) // 2
@@ -134,8 +140,8 @@ def touch_picture(mesh: TowMesh, touch: TowTouch, areas: Mapping[str, float] | N
         draw_faces(ax, mesh.nodes, faces, colors, Camera(azim=-60.0, elev=elev))
         ax.set_title(label, fontsize=9)
     areas = dict(areas or {})
-    handles = [Patch(color=palette[0], label="matrix")]
-    handles += [Patch(color=palette[k + 1], label=f"{p}" + (f" ({areas[p]:.3g})" if p in areas else "")) for k, p in enumerate(touch.partners)]
+    handles = [_legend_patch(color=palette[0], label="matrix")]
+    handles += [_legend_patch(color=palette[k + 1], label=f"{p}" + (f" ({areas[p]:.3g})" if p in areas else "")) for k, p in enumerate(touch.partners)]
     fig.legend(handles=handles, loc="lower center", ncol=min(5, len(handles)), frameon=False, fontsize=7)
     fig.suptitle(f"touch surfaces of {mesh.name} ({mesh.role}): {len(touch.partners)} partners", fontsize=10)
     return png_bytes(fig)
@@ -197,7 +203,7 @@ def matrix_cut_picture(model: AssembledModel, tow: int = 0) -> bytes:
         colors[cavity[4 * kept[rows // 4] + rows % 4]] = (0.55, 0.70, 0.88)
         draw_faces(ax, model.nodes, triangles_to_quads(faces), colors, camera)
     name = model.tow_names[tow] if len(model.tow_names) > tow else "-"
-    ax.legend(handles=[Patch(color=(0.90, 0.85, 0.74), label="matrix"), Patch(color=(0.55, 0.70, 0.88), label="tow cavity walls")],
+    ax.legend(handles=[_legend_patch(color=(0.90, 0.85, 0.74), label="matrix"), _legend_patch(color=(0.55, 0.70, 0.88), label="tow cavity walls")],
               loc="upper left", frameon=False, fontsize=8)
     fig.suptitle(f"matrix cut open at {'xyz'[axis]} = {at:.4g} through {name} ({len(model.tets)} C3D10)", fontsize=10)
     return png_bytes(fig)

@@ -9,12 +9,13 @@ from __future__ import annotations
 
 import io
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
-from matplotlib.axes import Axes
-from matplotlib.backends.backend_agg import FigureCanvasAgg
-from matplotlib.collections import PolyCollection
-from matplotlib.figure import Figure
+
+if TYPE_CHECKING:  # matplotlib is imported when a picture is drawn, so that reading a report stays fast
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
 
 __all__ = ["Camera", "draw_faces", "new_figure", "png_bytes", "quads_of", "triangles_to_quads"]
 
@@ -45,6 +46,9 @@ class Camera:
 
 def new_figure(width: float = 7.0, height: float = 5.0) -> Figure:
     """A figure on an Agg canvas (never pyplot, so no global state and no display)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.figure import Figure
+
     fig = Figure(figsize=(width, height), dpi=100)
     FigureCanvasAgg(fig)
     return fig
@@ -119,6 +123,8 @@ def draw_faces(
     face_rgba[:, :3] *= shade[:, None]
     verts = proj[faces[idx]][:, :, :2]
     show_edges = len(idx) < 20_000 if edges is None else edges
+    from matplotlib.collections import PolyCollection
+
     collection = PolyCollection(
         verts, facecolors=face_rgba, edgecolors=(0.15, 0.15, 0.15, 0.3) if show_edges else face_rgba,
         linewidths=0.2 if show_edges else 0.0, antialiased=show_edges,
