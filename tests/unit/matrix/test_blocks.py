@@ -92,8 +92,11 @@ def test_interfaces_are_flat_matching_face_sets_on_the_shared_plane(case, pairs,
         for centroids in (cs, cm):
             off = np.abs(centroids[:, axis] - plane)
             assert off.max() < 0.25 * PARAMS["edge_length"] and np.mean(off < 1e-9) > 0.9, (off.max(), np.mean(off < 1e-9))
-        # outward normals of the two sides are opposite
-        assert np.all(ns[:, axis] * nm[:, axis].mean() < 0)
+        # outward normals of the two sides are opposite (by area: fTetWild's output varies from run to run,
+        # and a sliver face flattened by the snap has no direction of its own)
+        for normals, areas, other in ((ns, a_s, nm), (nm, a_m, ns)):
+            wrong = ~(normals[:, axis] * np.sign(other[:, axis].mean()) < 0)
+            assert areas[wrong].sum() < 1e-3 * areas.sum(), (int(wrong.sum()), areas[wrong].sum() / areas.sum())
         # the matrix part of the plane is covered from both sides
         assert abs(a_s.sum() - a_m.sum()) / a_m.sum() < 0.02
 
