@@ -51,11 +51,12 @@ def test_the_blocked_model_is_as_stiff_as_the_one_piece_model(baseline: dict, bl
     four = verify_with_calculix(Path(blocked["out_dir"]))
     assert one["reuss"] < four["modulus"] < four["voigt"]
     assert abs(four["modulus"] - one["modulus"]) / one["modulus"] < 0.02, (one["modulus"], four["modulus"])
-    # the interfaces add few untied slaves (nodes on the rim where a cut face meets a tow cavity, whose
-    # master side ends at its own cavity boundary): under 5 % of the interface slave nodes
+    # CalculiX finds a master face for the interface slaves (rim nodes over the other block's cavity hole are
+    # left to their cavity ties): under 5 % untied. Counted on the interface slaves themselves: the totals
+    # also hold the cavity ties' untied nodes, which vary by tens from one fTetWild mesh to the next
     text = (Path(blocked["out_dir"]) / "model_ccx.inp").read_text()
     slave_sets = sets(read_keywords(text), "NSET")
     interface = [int(line.split()[2].rstrip(":")) for line in text.splitlines() if line.endswith(": matrix / matrix")]
-    interface_slaves = sum(len(slave_sets[f"TIE_{k}_SLAVE"]) for k in interface)
-    assert interface_slaves > 50
-    assert four["untied_slave_nodes"] - one["untied_slave_nodes"] < 0.05 * interface_slaves
+    interface_slaves = {int(n) for k in interface for n in slave_sets[f"TIE_{k}_SLAVE"]}
+    assert len(interface_slaves) > 50
+    assert len(interface_slaves & set(four["untied_slave_ids"])) < 0.05 * len(interface_slaves)

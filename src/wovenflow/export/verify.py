@@ -46,7 +46,8 @@ def verify_with_calculix(out_dir: Path, *, ccx: str = "ccx", timeout: float = 18
 
     Returns ``modulus``, ``voigt``, ``reuss``, ``direction``, ``strain``, ``reaction_force`` (N), ``area``
     (mm^2), ``strain_energy_modulus``, ``tow_volume_fraction``, ``seconds``, ``solver``, ``ccx_warnings``
-    and ``untied_slave_nodes`` (tie slaves CalculiX found no master face for within the tolerance).
+    ``untied_slave_nodes`` (tie slaves CalculiX found no master face for within the tolerance) and
+    ``untied_slave_ids`` (their node ids, sorted).
 
     Raises
     ------
@@ -96,6 +97,7 @@ def verify_with_calculix(out_dir: Path, *, ccx: str = "ccx", timeout: float = 18
         "tow_volume_fraction": float(check["tow_volume_fraction"]), "seconds": round(seconds, 3),
         "solver": check.get("solver"), "ccx_warnings": log.count("*WARNING"),
         "untied_slave_nodes": log.count("no tied MPC"),
+        "untied_slave_ids": sorted({int(n) for n in re.findall(r"no tied MPC\s+generated for node\s+(\d+)", log)}),
     }
 
 
