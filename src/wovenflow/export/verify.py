@@ -83,6 +83,7 @@ def verify_with_calculix(out_dir: Path, *, ccx: str = "ccx", timeout: float = 18
             raise EngineError(f"ccx failed (exit {run.returncode}):\n{tail}")
     seconds = time.perf_counter() - start
     parsed = parse_dat(text)
+    untied = sorted({int(n) for n in re.findall(r"no tied MPC\s+generated for node\s+(\d+)", log)})
     axis = "xyz".index(check["direction"])
     strain, area, length = float(check["strain"]), float(check["area"]), float(check["length"])
     force = float(parsed["force"][axis])
@@ -96,8 +97,7 @@ def verify_with_calculix(out_dir: Path, *, ccx: str = "ccx", timeout: float = 18
         "strain_energy_modulus": None if energy is None else 2.0 * energy / (volume * strain**2),
         "tow_volume_fraction": float(check["tow_volume_fraction"]), "seconds": round(seconds, 3),
         "solver": check.get("solver"), "ccx_warnings": log.count("*WARNING"),
-        "untied_slave_nodes": log.count("no tied MPC"),
-        "untied_slave_ids": sorted({int(n) for n in re.findall(r"no tied MPC\s+generated for node\s+(\d+)", log)}),
+        "untied_slave_nodes": len(untied), "untied_slave_ids": untied,
     }
 
 
