@@ -1,7 +1,9 @@
 """Run a planned phase on a dask scheduler: sync, threads, processes, distributed or tcp://host:port.
 
 The graph is a plain dask graph of ``Task``/``TaskRef`` (no ``delayed``), one task per node still to run;
-the dask key is the store key. pytetwild and manifold3d hold the GIL, so ``processes`` (one thread per
+the dask key is ``<stage>-<store key>`` (:func:`dask_key`), so that dask groups the tasks of a stage: the
+distributed scheduler learns a stage's task duration from its first tasks and balances the rest by it
+(with bare digests every task was a group of its own, assumed to take half a second). pytetwild and manifold3d hold the GIL, so ``processes`` (one thread per
 worker) is the default and distributed clusters start one thread per worker process. ``processes`` keeps
 one pool for the whole run (all its waves). A worker process that dies under a task (killed, out of
 memory, an engine crash, or killed on its task deadline) fails the run with
@@ -26,21 +28,27 @@ from wovenflow.runtime.execute import TaskTimeout, WorkerLost, client_identity, 
 from wovenflow.runtime.graph import Plan
 from wovenflow.runtime.store import ArtifactStore
 
-__all__ = ["SCHEDULERS", "build_graph", "open_scheduler", "run_plan"]
+__all__ = ["SCHEDULERS", "build_graph", "dask_key", "open_scheduler", "run_plan"]
 
 SCHEDULERS = ("sync", "threads", "processes", "distributed")
 
 
+def dask_key(stage: str, key: str) -> str:
+    """The dask key of a node: ``<stage>-<store key>``; ``dask.utils.key_split`` of it is the stage name."""
+    return f"{stage}-{key}"
+
+
 def build_graph(plan: Plan, store: ArtifactStore, run_id: str, options: Mapping[str, Any]) -> dict[str, Task]:
-    """The dask graph of the nodes of ``plan`` that are not cached (keys are store keys)."""
+    """The dask graph of the nodes of ``plan`` that are not cached, keyed by :func:`dask_key`."""
     graph: dict[str, Task] = {}
-    pending = {n.key for n in plan.to_run}
+    pending = {n.key: dask_key(n.stage, n.key) for n in plan.to_run}
     for node in plan.to_run:
-        if node.key in graph:
+        name = pending[node.key]
+        if name in graph:
             continue  # the same recipe requested twice (e.g. by two sweep variants): run once
-        deps = sorted({k for entries in node.inputs.values() for _, k in entries if k in pending})
-        graph[node.key] = Task(
-            node.key, execute_node, store.root, run_id, node.task_payload(), dict(options), *[TaskRef(d) for d in deps]
+        deps = sorted({pending[k] for entries in node.inputs.values() for _, k in entries if k in pending})
+        graph[name] = Task(
+            name, execute_node, store.root, run_id, node.task_payload(), dict(options), *[TaskRef(d) for d in deps]
         )
     return graph
 
@@ -91,11 +99,12 @@ def open_scheduler(scheduler: str, workers: int) -> Iterator[Any]:
 
 
 def run_plan(plan: Plan, store: ArtifactStore, run_id: str, get: Any, options: Mapping[str, Any]) -> dict[str, Any]:
-    """Execute the uncached nodes of ``plan``; return ``{key: result}`` (a key, or a failure marker)."""
+    """Execute the uncached nodes of ``plan``; return ``{store key: result}`` (a key, or a failure marker)."""
     graph = build_graph(plan, store, run_id, {"client": client_identity(), **options})
     if not graph:
         return {}
     keys = list(graph)
+    store_keys = [name.rsplit("-", 1)[1] for name in keys]
     try:
         results = get(graph, keys)
     except WovenflowError:
@@ -104,7 +113,7 @@ def run_plan(plan: Plan, store: ArtifactStore, run_id: str, get: Any, options: M
         if type(exc).__name__ not in _WORKER_DIED:
             raise  # a stage's own exception (a bug): as it is, with its traceback
         raise _lost(store, run_id, exc) from exc
-    return dict(zip(keys, results, strict=True))
+    return dict(zip(store_keys, results, strict=True))
 
 
 #: What the schedulers raise when a worker process died under a task (processes; distributed).

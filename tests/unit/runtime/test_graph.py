@@ -6,7 +6,7 @@ from wovenflow.graphspec import NodeRequest
 from wovenflow.runtime.execute import FAILED
 from wovenflow.runtime.graph import plan_nodes
 from wovenflow.runtime.progress import snapshot
-from wovenflow.runtime.schedulers import build_graph, open_scheduler
+from wovenflow.runtime.schedulers import build_graph, dask_key, open_scheduler
 from wovenflow.runtime.store import ArtifactStore
 from wovenflow.runtime.waves import WaveRun, run_waves
 from wovenflow.testing.toystage import TOY_STAGE
@@ -124,3 +124,15 @@ def test_cycle_and_unknown_inputs_are_refused(tmp_path: Path) -> None:
             NodeRequest(TOY_STAGE, "x", {"n": 1, "scale": 1}, {"up": ("y",)}),
             NodeRequest(TOY_STAGE, "y", {"n": 1, "scale": 1}, {"up": ("x",)}),
         ], store)
+
+
+def test_dask_keys_name_the_stage_so_dask_groups_its_tasks(tmp_path: Path) -> None:
+    """The distributed scheduler learns durations per key prefix: bare digests made every task its own group."""
+    from dask.utils import key_split
+
+    store = ArtifactStore(tmp_path / "s")
+    waves = _run(store, _requests()[:2])
+    graph = build_graph(waves.plans[0], ArtifactStore(tmp_path / "fresh"), "r2", {})
+    assert sorted(graph) == sorted(dask_key(n.stage, n.key) for n in waves.plans[0].to_run)
+    assert {key_split(name) for name in graph} == {TOY_STAGE.name}
+    assert set(waves.results) == {n.key for n in waves.nodes}  # results come back under the store keys
