@@ -5,15 +5,18 @@ planned once the neighbour graph is known, since it decides which other tows a t
 touch nodes read::
 
     tow_surface[t] ─► surface_depenetrate[t] ─► tow_profiles[t] ─► tow_mesh[t] ─► mesh_depenetrate[t] ─► touch[t]
-          (domain, neighbours)   (+ neighbours' surfaces)                         (+ neighbours' meshes)  (+ neighbours')
+          (domain, neighbours)   (+ neighbours' surfaces) (+ tow_surface[t])       (+ neighbours' meshes)  (+ neighbours')
     all mesh_depenetrate + domain ─► matrix ─► assembly (+ all touch) ─► export
 
-With ``matrix.blocks`` other than ``[1, 1, 1]`` (box domains), the matrix is meshed block by block::
+``tow_profiles`` places its profile planes on the tow's own surface and cuts the de-penetrated one there,
+so a push by a neighbour changes the tow's mesh only where it pushed. With ``matrix.blocks`` other than
+``[1, 1, 1]`` (box domains), the matrix is meshed block by block::
 
-    mesh_depenetrate of the tows reaching into block b + domain ─► matrix_block[b] ─┐
-    all matrix_block + all mesh_depenetrate + domain ──────────────────────────────► matrix (the join)
+    mesh_depenetrate of the tows reaching into block b + domain ─► block_skins[b] ─► matrix_block[b] ─┐
+    all matrix_block + all mesh_depenetrate + domain ────────────────────────────────────────────────► matrix (the join)
 
-so the blocks run in parallel and a change to one tow reruns only the blocks it reaches into.
+so the blocks run in parallel; ``block_skins`` crops each tow to the block's neighbourhood, so a tow that
+changed elsewhere leaves the block's input, and the block, as they were (early cutoff).
 
 Each node reads only its slice of the workflow, so changing ``matrix.edge_length`` reruns matrix,
 assembly and export; changing ``tows.perimeter_seeds`` reruns ``tow_mesh`` and below; changing one tow's
@@ -59,7 +62,8 @@ STAGES: dict[str, StageSpec] = {
         StageSpec("tow_mesh", 1, _TOWS, ("trimesh", "numpy", "scipy", "libigl"), f"{_T}:run_tow_mesh"),
         StageSpec("mesh_depenetrate", 1, _CONTACT, ("trimesh", "libigl", "manifold3d", "numpy", "scipy"), f"{_T}:run_mesh_depenetrate"),
         StageSpec("touch", 1, _CONTACT, ("trimesh", "libigl", "manifold3d", "numpy", "scipy"), f"{_T}:run_touch"),
-        StageSpec("matrix_block", 1, _MATRIX, _MATRIX_ENGINES, f"{_T}:run_matrix_block", per_tow=False),
+        StageSpec("block_skins", 1, _MATRIX, ("manifold3d", "numpy"), f"{_T}:run_block_skins", per_tow=False),
+        StageSpec("matrix_block", 2, _MATRIX, _MATRIX_ENGINES, f"{_T}:run_matrix_block", per_tow=False),
         StageSpec("matrix", 1, _MATRIX, _MATRIX_ENGINES, f"{_T}:run_matrix", per_tow=False),
         StageSpec("assembly", 1, ("wovenflow.assembly", *_COMMON), ("numpy",), f"{_T}:run_assembly", per_tow=False),
         StageSpec("export", 1, ("wovenflow.export", *_COMMON), ("numpy", "meshio", "matplotlib"), f"{_T}:run_export", per_tow=False),
@@ -152,7 +156,10 @@ def _matrix_requests(
         members = tuple(final_meshes[i] for i in np.flatnonzero(reach))
         label = f"matrix_block[{index}]"
         params = {**matrix_params, "blocks": list(counts), "block": index}
-        requests.append(NodeRequest(STAGES["matrix_block"], label, params, {"tows": members, "domain": ("domain",)}))
+        skins = f"block_skins[{index}]"
+        crop = {"blocks": list(counts), "block": index, "edge_length": matrix_params["edge_length"]}
+        requests.append(NodeRequest(STAGES["block_skins"], skins, crop, {"tows": members, "domain": ("domain",)}))
+        requests.append(NodeRequest(STAGES["matrix_block"], label, params, {"skins": (skins,), "domain": ("domain",)}))
         labels.append(label)
     requests.append(NodeRequest(STAGES["matrix"], "matrix", {**matrix_params, "blocks": list(counts)}, {**whole, "blocks": tuple(labels)}))
     return requests
@@ -194,7 +201,10 @@ def model_requests(workflow: Workflow, neighbours: NeighbourGraph) -> list[NodeR
                 )
             )
             surface = f"surface_depenetrate[{name}]"
-        requests.append(NodeRequest(STAGES["tow_profiles"], f"tow_profiles[{name}]", profile_params, {"surface": (surface,)}, tow=name))
+        profile_inputs = {"surface": (surface,)}
+        if surface != f"tow_surface[{name}]":  # profile planes from the tow's own surface: a push by a neighbour stays local
+            profile_inputs["stations"] = (f"tow_surface[{name}]",)
+        requests.append(NodeRequest(STAGES["tow_profiles"], f"tow_profiles[{name}]", profile_params, profile_inputs, tow=name))
         requests.append(
             NodeRequest(
                 STAGES["tow_mesh"], f"tow_mesh[{name}]", mesh_params,

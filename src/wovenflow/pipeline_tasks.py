@@ -67,7 +67,8 @@ def run_tow_profiles(inputs: Inputs, params: Mapping[str, Any], context: Context
     """Centerline, profiles and material frames of one tow."""
     from wovenflow.tows.profiles import tow_profiles
 
-    return tow_profiles(inputs["surface"][0], params)
+    stations = inputs.get("stations")
+    return tow_profiles(inputs["surface"][0], params, stations_from=stations[0] if stations else None)
 
 
 def run_tow_mesh(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
@@ -98,11 +99,18 @@ def run_touch(inputs: Inputs, params: Mapping[str, Any], context: Context) -> An
     return dataclasses.replace(touch, report={**touch.report, "touch": record})
 
 
-def run_matrix_block(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
-    """Matrix mesh of one block of a box domain, around the tows that reach into it."""
-    from wovenflow.matrix.blocks import block_matrix_mesh
+def run_block_skins(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """The skins of the tows that reach into one matrix block, cropped and clipped to its box."""
+    from wovenflow.matrix.blocks import block_skins
 
-    return block_matrix_mesh(inputs["tows"], inputs["domain"][0], params, Path(context["scratch_dir"]))
+    return block_skins(inputs["tows"], inputs["domain"][0], params)
+
+
+def run_matrix_block(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:
+    """Matrix mesh of one block of a box domain, around its tows' skins."""
+    from wovenflow.matrix.blocks import block_matrix_mesh_of_skins
+
+    return block_matrix_mesh_of_skins(inputs["skins"][0], inputs["domain"][0], params, Path(context["scratch_dir"]))
 
 
 def run_matrix(inputs: Inputs, params: Mapping[str, Any], context: Context) -> Any:

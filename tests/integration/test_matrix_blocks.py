@@ -1,7 +1,7 @@
 """The plain weave with its matrix meshed in 2 x 1 blocks: same model, same stiffness as in one piece.
 
 Runs on the session store, so the tow chains come from the baseline run and only the matrix blocks, the
-join, the assembly and the export compute. Both decks are solved by CalculiX.
+join, the assembly and the export compute (with the crop of the tows for each block). Both decks are solved by CalculiX.
 """
 
 from __future__ import annotations
@@ -29,7 +29,7 @@ def blocked(baseline: dict, session_store: Path, tmp_path_factory: pytest.TempPa
 def test_only_the_matrix_blocks_and_what_follows_compute(blocked: dict) -> None:
     assert blocked["status"] == "ok"
     computed = {stage: c["computed"] for stage, c in blocked["stages"].items() if c["computed"]}
-    assert computed == {"matrix_block": 2, "matrix": 1, "assembly": 1, "export": 1}
+    assert computed == {"block_skins": 2, "matrix_block": 2, "matrix": 1, "assembly": 1, "export": 1}
 
 
 def test_the_blocked_model_keeps_volumes_and_ties_its_blocks(baseline: dict, blocked: dict) -> None:

@@ -1,4 +1,4 @@
-"""Wiring of a blocked matrix: one ``matrix_block`` node per block, reading only the tows that reach into it."""
+"""Wiring of a blocked matrix: per block a ``block_skins`` node reading only the tows that reach into it, then ``matrix_block``."""
 
 import numpy as np
 import pytest
@@ -44,14 +44,16 @@ def test_one_block_keeps_the_single_matrix_node():
 def test_each_block_reads_only_the_tows_that_reach_into_it():
     nodes = _by_label(model_requests(_workflow([2, 2, 1]), _graph()))
     blocks = [nodes[f"matrix_block[{b}]"] for b in range(4)]
-    members = [{label.removeprefix("mesh_depenetrate[").removesuffix("]") for label in r.inputs["tows"]} for r in blocks]
+    crops = [nodes[f"block_skins[{b}]"] for b in range(4)]
+    assert [r.inputs["skins"] for r in blocks] == [(f"block_skins[{b}]",) for b in range(4)]
+    members = [{label.removeprefix("mesh_depenetrate[").removesuffix("]") for label in r.inputs["tows"]} for r in crops]
     # block 0: x < 2, y < 1; block 1: x > 2, y < 1; block 2: x < 2, y > 1; block 3: x > 2, y > 1
     assert members[0] == {"warp_low", "warp_mid"}
     assert members[1] == {"warp_low", "warp_mid", "weft"}
     assert members[2] == {"warp_mid", "warp_high"}
     assert members[3] == {"warp_mid", "warp_high", "weft"}
-    assert [r.params["block"] for r in blocks] == [0, 1, 2, 3]
-    assert all(r.params["blocks"] == [2, 2, 1] for r in blocks)
+    assert [r.params["block"] for r in blocks] == [0, 1, 2, 3] == [r.params["block"] for r in crops]
+    assert all(r.params["blocks"] == [2, 2, 1] for r in blocks + crops)
     join = nodes["matrix"]
     assert join.inputs["blocks"] == tuple(f"matrix_block[{b}]" for b in range(4))
     assert join.inputs["tows"] == tuple(f"mesh_depenetrate[{n}]" for n in NAMES)  # for the membership check
@@ -63,11 +65,11 @@ def test_a_tow_within_twice_the_critical_distance_of_a_block_is_read_by_it():
     bounds[0, 1, 1] = 1.0 - 0.039  # warp_low ends 0.039 below the y = 1 plane: inside the 0.04 margin
     graph = NeighbourGraph(NAMES, np.zeros((0, 2)), {}, bounds, DOMAIN, True)
     nodes = _by_label(model_requests(_workflow([1, 2, 1]), graph))
-    assert "mesh_depenetrate[warp_low]" in nodes["matrix_block[1]"].inputs["tows"]
+    assert "mesh_depenetrate[warp_low]" in nodes["block_skins[1]"].inputs["tows"]
     bounds[0, 1, 1] = 1.0 - 0.041
     graph = NeighbourGraph(NAMES, np.zeros((0, 2)), {}, bounds, DOMAIN, True)
     nodes = _by_label(model_requests(_workflow([1, 2, 1]), graph))
-    assert "mesh_depenetrate[warp_low]" not in nodes["matrix_block[1]"].inputs["tows"]
+    assert "mesh_depenetrate[warp_low]" not in nodes["block_skins[1]"].inputs["tows"]
 
 
 def test_blocks_need_a_box_domain():

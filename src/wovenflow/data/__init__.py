@@ -12,6 +12,7 @@ from wovenflow.data.model import AssembledModel
 from wovenflow.data.neighbours import NeighbourGraph
 from wovenflow.data.payload import ARTIFACT_TYPES, decode, encode
 from wovenflow.data.profiles import TowProfiles
+from wovenflow.data.skins import TowSkins
 from wovenflow.data.surfaces import DomainSurface, TowSurface
 from wovenflow.data.towmesh import TowMesh
 
@@ -24,6 +25,7 @@ __all__ = [
     "NeighbourGraph",
     "TowMesh",
     "TowProfiles",
+    "TowSkins",
     "TowSurface",
     "TowTouch",
     "decode",

@@ -2,9 +2,10 @@
 
 fTetWild's time grows with the tow surface it must track and it works on one core, so a large unit cell
 is split into ``nx * ny * nz`` blocks (:func:`wovenflow.data.boxes.block_boxes`), each meshed by its own
-task: :func:`block_matrix_mesh` runs the one-piece mesher (:func:`wovenflow.matrix.build.matrix_mesh`)
-on the block box and the tows that reach into it, with the envelope kept at the same absolute size as for
-the whole domain. :func:`join_blocks` stacks the block meshes into one :class:`MatrixMesh`. The blocks'
+task: :func:`block_skins` crops and clips the skins of the tows that reach into the block (a node of its
+own, so a tow changed elsewhere leaves the block's input as it was) and :func:`block_matrix_mesh_of_skins`
+runs the one-piece mesher (:func:`wovenflow.matrix.build.matrix_mesh_of_skins`) on the block box and those
+skins, with the envelope kept at the same absolute size as for the whole domain. :func:`join_blocks` stacks the block meshes into one :class:`MatrixMesh`. The blocks'
 meshes do not match on the faces they share, so those faces become pairs of interface sides
 (``interface_pairs``) that the assembly ties, the block of higher index slave (so chains of ties are acyclic).
 """
@@ -22,16 +23,17 @@ import numpy as np
 from wovenflow.data.arrays import ragged_join
 from wovenflow.data.boxes import block_boxes, block_grid_index
 from wovenflow.data.matrix import MatrixMesh
+from wovenflow.data.skins import TowSkins
 from wovenflow.data.surfaces import DomainSurface
 from wovenflow.data.towmesh import TowMesh
 from wovenflow.engines.manifold import intersect_meshes
 from wovenflow.errors import GeometryError, InputError
-from wovenflow.matrix.build import matrix_mesh
+from wovenflow.matrix.build import matrix_mesh_of_skins
+from wovenflow.matrix.crop import crop_skin, kept_elements
 from wovenflow.matrix.faces import BOX_SIDES
 from wovenflow.matrix.quality import quality_report
-from wovenflow.matrix.skins import tow_skin
 
-__all__ = ["block_matrix_mesh", "interface_side", "join_blocks"]
+__all__ = ["block_matrix_mesh", "block_matrix_mesh_of_skins", "block_skins", "interface_side", "join_blocks"]
 
 #: Report entries of each block kept in the joined report's ``blocks`` list.
 _BLOCK_KEYS = ("tets", "nodes", "input_triangles", "tetwild_tets", "time_tetwild_s", "time_total_s", "matrix_volume",
@@ -58,10 +60,8 @@ def _reaches_into(tow: TowMesh, box: np.ndarray, tol: float) -> bool:
     return bool(np.all(np.minimum(hi, box[1]) - np.maximum(lo, box[0]) > tol))
 
 
-def block_matrix_mesh(
-    tows: Sequence[TowMesh], domain: DomainSurface, params: Mapping[str, Any], scratch_dir: Path
-) -> MatrixMesh:
-    """Mesh the matrix of one block of a box domain.
+def block_skins(tows: Sequence[TowMesh], domain: DomainSurface, params: Mapping[str, Any]) -> TowSkins:
+    """The skins one matrix block meshes around: each tow that reaches into it, cropped and clipped to its box.
 
     Parameters
     ----------
@@ -71,7 +71,57 @@ def block_matrix_mesh(
     domain : DomainSurface
         The whole (box) domain.
     params : mapping
-        The ``matrix`` config slice (see :func:`wovenflow.matrix.build.matrix_mesh`) with ``blocks``
+        ``blocks`` (``[nx, ny, nz]``), ``block`` (flat index, x fastest) and ``edge_length`` (the matrix
+        target edge; the crop keeps the elements within half of it of the block box).
+
+    Returns
+    -------
+    TowSkins
+        Closed outward skins inside the block box, in ``tows`` order. Each depends only on the tow's elements
+        near the block (:func:`wovenflow.matrix.crop.crop_skin`), so a tow changed elsewhere leaves it, and
+        the block's mesh, as they were.
+
+    """
+    boxes, counts = _box_of(domain, params)
+    index = int(params["block"])
+    if not 0 <= index < len(boxes):
+        raise InputError(f"block {index} is outside the {counts} grid", field="matrix.block")
+    box = boxes[index]
+    block = DomainSurface.from_box(box[0], box[1], source=f"matrix block {index}")
+    tol = 1e-9 * float(np.linalg.norm(np.ptp(domain.bounds, axis=0)))
+    margin = 0.5 * float(params["edge_length"])
+    names, skins, cropped = [], [], 0
+    for tow in tows:
+        if not _reaches_into(tow, box, tol):
+            continue
+        skin = crop_skin(tow, box, margin)
+        cropped += int(not kept_elements(tow, box, margin).all())
+        if np.all((skin[0] >= box[0]) & (skin[0] <= box[1])):
+            clipped = skin  # wholly inside: the exact skin
+        else:
+            try:
+                clipped = intersect_meshes(skin, (block.vertices, block.faces), what=f"tow {tow.name} skin")
+            except GeometryError as exc:
+                raise GeometryError(f"cannot clip the tow skin to matrix block {index}: {exc}", tow=tow.name) from exc
+        if len(clipped[1]):
+            names.append(tow.name)
+            skins.append(clipped)
+    return TowSkins.from_skins(names, skins, {"block": index, "tows": len(names), "cropped": cropped})
+
+
+def block_matrix_mesh_of_skins(
+    skins: TowSkins, domain: DomainSurface, params: Mapping[str, Any], scratch_dir: Path
+) -> MatrixMesh:
+    """Mesh the matrix of one block of a box domain around its skins (from :func:`block_skins`).
+
+    Parameters
+    ----------
+    skins : TowSkins
+        The tows' skins inside the block box.
+    domain : DomainSurface
+        The whole (box) domain.
+    params : mapping
+        The ``matrix`` config slice (see :func:`wovenflow.matrix.build.matrix_mesh_of_skins`) with ``blocks``
         (``[nx, ny, nz]``) and ``block`` (flat index, x fastest). ``epsilon`` stays relative to the whole
         domain's diagonal, so the envelope is the same absolute size in every block.
     scratch_dir : Path
@@ -90,24 +140,20 @@ def block_matrix_mesh(
         raise InputError(f"block {index} is outside the {counts} grid", field="matrix.block")
     box = boxes[index]
     block = DomainSurface.from_box(box[0], box[1], source=f"matrix block {index}")
-    tol = 1e-9 * float(np.linalg.norm(np.ptp(domain.bounds, axis=0)))
-    inside = []
-    for tow in tows:
-        if not _reaches_into(tow, box, tol):
-            continue
-        try:
-            clipped = intersect_meshes(tow_skin(tow), (block.vertices, block.faces), what=f"tow {tow.name} skin")
-        except GeometryError as exc:
-            raise GeometryError(f"cannot clip the tow skin to matrix block {index}: {exc}", tow=tow.name) from exc
-        if len(clipped[1]):
-            inside.append(tow)
     scale = float(np.linalg.norm(np.ptp(domain.bounds, axis=0))) / float(np.linalg.norm(box[1] - box[0]))
     local = {k: v for k, v in params.items() if k not in ("blocks", "block")}
     local["epsilon"] = float(params["epsilon"]) * scale
-    mesh = matrix_mesh(inside, block, local, scratch_dir)
+    mesh = matrix_mesh_of_skins(skins.names, skins.skins(), block, local, scratch_dir, clipped_to_domain=True)
     report = {**mesh.report, "block": index, "block_grid": list(np.unravel_index(index, counts[::-1])[::-1]),
               "block_box": box.tolist()}
     return dataclasses.replace(mesh, report=report)
+
+
+def block_matrix_mesh(
+    tows: Sequence[TowMesh], domain: DomainSurface, params: Mapping[str, Any], scratch_dir: Path
+) -> MatrixMesh:
+    """Mesh the matrix of one block: :func:`block_skins` then :func:`block_matrix_mesh_of_skins`."""
+    return block_matrix_mesh_of_skins(block_skins(tows, domain, params), domain, params, scratch_dir)
 
 
 def interface_side(block: int, side: str) -> str:

@@ -28,11 +28,11 @@ from wovenflow.matrix.faces import (
 )
 from wovenflow.matrix.quality import quality_report
 from wovenflow.matrix.routes import route_csg, route_embed, route_trim
-from wovenflow.matrix.skins import clip_to_domain, coarsen_skin, surface_area, surface_volume, tow_skin
+from wovenflow.matrix.skins import Skin, clip_to_domain, coarsen_skin, surface_area, surface_volume, tow_skin
 from wovenflow.matrix.snap import curve_cavity_midsides, face_midsides, snap_to_domain, snap_to_skins
 from wovenflow.matrix.tet10 import quadratic_tets, tet10_volumes
 
-__all__ = ["PARAMS", "matrix_mesh"]
+__all__ = ["PARAMS", "matrix_mesh", "matrix_mesh_of_skins"]
 
 #: The keys of the ``matrix`` config slice this stage reads (all required).
 PARAMS = ("edge_length", "epsilon", "box_margin", "engine", "optimize", "remesh", "tet_tows", "max_threads")
@@ -67,12 +67,26 @@ def matrix_mesh(
     params: Mapping[str, Any],
     scratch_dir: Path,
 ) -> MatrixMesh:
+    """Mesh the matrix around the skins of ``tows``: :func:`matrix_mesh_of_skins` with ``tow_skin`` of each."""
+    return matrix_mesh_of_skins(tuple(t.name for t in tows), [tow_skin(t) for t in tows], domain, params, scratch_dir)
+
+
+def matrix_mesh_of_skins(
+    names: Sequence[str],
+    skins: Sequence[Skin],
+    domain: DomainSurface,
+    params: Mapping[str, Any],
+    scratch_dir: Path,
+    clipped_to_domain: bool = False,
+) -> MatrixMesh:
     """Mesh the matrix: the domain minus the tows, as C3D10 tets.
 
     Parameters
     ----------
-    tows : sequence of TowMesh
-        De-penetrated tow meshes; their skins (exact boundary faces) bound the cavities.
+    names : sequence of str
+        Tow names, one per skin.
+    skins : sequence of Skin
+        Closed outward skins of the de-penetrated tows (their exact boundary faces): they bound the cavities.
     domain : DomainSurface
         Closed outward domain surface (a box or any closed surface).
     params : mapping
@@ -86,27 +100,29 @@ def matrix_mesh(
         skins (curved C3D10 faces, volumes by quadrature); ``simplify`` (default true) lets fTetWild simplify its input.
     scratch_dir : Path
         Parent of fTetWild's per-call temporary directories.
+    clipped_to_domain : bool
+        The skins are already clipped to the domain (a matrix block's cropped skins): not clipped again.
 
     Returns
     -------
     MatrixMesh
-        Positive-volume C3D10 tets; cavity faces per tow (in ``tows`` order); domain faces by side
+        Positive-volume C3D10 tets; cavity faces per tow (in ``names`` order); domain faces by side
         (``x-`` ... ``z+`` for a box, else ``boundary``); report with counts, quality, volumes, times.
 
     """
     _check_params(params)
     start = perf_counter()
-    names = tuple(t.name for t in tows)
+    names = tuple(names)
     route = _route(str(params["engine"]), domain, params)
     if route == "trim" and not params["remesh"]:
         raise InputError("the trim route needs remesh: the boolean leaves elements unfit for analysis", field="matrix.remesh")
     if params["tet_tows"] and route != "embed":
         raise InputError(f"tet_tows needs the embed route (box domain, engine wildmesh), not {route}", field="matrix.tet_tows")
-    skins = [tow_skin(t) for t in tows]
-    clipped = [clip_to_domain(s, domain, t.name) for s, t in zip(skins, tows, strict=True)]
+    skins = list(skins)
+    clipped = skins if clipped_to_domain else [clip_to_domain(s, domain, n) for s, n in zip(skins, names, strict=True)]
     envelope = float(params["epsilon"]) * float(np.linalg.norm(np.ptp(domain.bounds, axis=0)))
     tolerance = float(params.get("skin_simplify", 0.0)) * envelope
-    coarse = [coarsen_skin(s, tolerance, domain, t.name) for s, t in zip(clipped, tows, strict=True)] if tolerance > 0 else clipped
+    coarse = [coarsen_skin(s, tolerance, domain, n) for s, n in zip(clipped, names, strict=True)] if tolerance > 0 else clipped
     t_skins = perf_counter()
     if route == "embed":
         points, tets, labels, route_report = route_embed(coarse, domain, params, scratch_dir)
@@ -188,7 +204,7 @@ def matrix_mesh(
         curve_report["straight_tets_det_rounding"] = int(flat.sum())
 
     cav_e, cav_f = [], []
-    for i in range(len(tows)):
+    for i in range(len(names)):
         rows = np.flatnonzero(owner == i)
         cav_e.append(matrix_index[element[rows]])
         cav_f.append(face[rows])

@@ -16,7 +16,7 @@ from wovenflow.errors import GeometryError
 from wovenflow.tows.centerline import pick_loop
 from wovenflow.tows.slicing import Loop, Slicer, plane_basis, polygon_area_centroid
 
-__all__ = ["EndPlane", "Patches", "Plane", "find_end", "flat_patches", "reaches_end"]
+__all__ = ["EndPlane", "Patches", "Plane", "find_end", "flat_patches", "reaches_end", "recut_end"]
 
 #: Plane groups examined as caps of one end (nearest first).
 MAX_PATCHES = 32
@@ -149,6 +149,19 @@ def find_end(
     if loop is None:
         raise GeometryError("no section near the tow end", tow=tow, where=label)
     return EndPlane(origin, tau, loop, "trimmed")
+
+
+def recut_end(slicer: Slicer, end: EndPlane, near: np.ndarray, spacing: float, section_area: float) -> EndPlane | None:
+    """The end profile on ``end``'s plane, cut from another surface of the same tow (``None`` if none there).
+
+    Used to cut a de-penetrated surface at the end planes found on the tow's own surface: a cap end needs
+    the new surface's faces to cover the section there again, a trimmed end takes the loop nearest ``near``.
+    """
+    if end.kind == "cap":
+        loop = _cap_loop(slicer, Plane(end.origin, end.normal, 0.0), near, spacing, 0.25 * section_area)
+    else:
+        loop = pick_loop(slicer.section(end.origin, end.normal), end.origin, end.normal, near)
+    return None if loop is None else EndPlane(end.origin, end.normal, loop, end.kind)
 
 
 def reaches_end(loop: Loop, ends: tuple[EndPlane, ...]) -> bool:

@@ -8,6 +8,9 @@ point). Each profile is then re-cut normal to the local tangent from two section
 either side (:mod:`wovenflow.tows.realign`); PCA of a profile gives axis 2 (:mod:`wovenflow.tows.frames`).
 Tows that end in a flat cap (clipped by the domain) get end profiles on the cap
 (:mod:`wovenflow.tows.ends`); interior profiles that an oblique cap would cut short are dropped.
+For a de-penetrated surface, the profile and end planes come from the tow's surface before de-penetration
+(``stations_from``) and only the cutting uses the new one, so a neighbour's local push changes the profiles
+near it and no others.
 """
 
 from __future__ import annotations
@@ -22,7 +25,7 @@ from wovenflow.data.profiles import TowProfiles
 from wovenflow.data.surfaces import TowSurface
 from wovenflow.errors import GeometryError, InputError
 from wovenflow.tows.centerline import initial_centerline, pick_loop, resample_polyline, tangents
-from wovenflow.tows.ends import EndPlane, find_end, flat_patches, reaches_end
+from wovenflow.tows.ends import EndPlane, find_end, flat_patches, reaches_end, recut_end
 from wovenflow.tows.frames import profile_frames
 from wovenflow.tows.realign import end_tangent, realign
 from wovenflow.tows.slicing import Loop, Slicer
@@ -97,7 +100,56 @@ def _refine(
     return points, normals, loops, line, history, False
 
 
-def tow_profiles(surface: TowSurface, params: Mapping[str, Any]) -> TowProfiles:
+def _stations(
+    slicer: Slicer, surface: TowSurface, h: float, iterations: int, tolerance: float
+) -> tuple[np.ndarray, np.ndarray, list[Loop], EndPlane, EndPlane, list[float], bool, float]:
+    """Profile planes of one tow: the refined centerline's points and normals, its loops and ends.
+
+    Returns ``(points, normals, loops, start, stop, history, converged, section_area)``.
+    """
+    name = surface.name
+    first = initial_centerline(slicer, surface.major_axis, h, name)
+    patches = flat_patches(slicer, h)
+    middle = first[len(first) // 2]
+    length0 = float(np.linalg.norm(np.diff(first, axis=0), axis=1).sum()) + h
+    section_area = abs(surface.volume) / max(length0, h)
+    start = find_end(slicer, patches, first[0], first[1], middle, h, section_area, name, "start")
+    stop = find_end(slicer, patches, first[-1], first[-2], middle, h, section_area, name, "end")
+    line = np.concatenate([[start.loop.centroid], _between(first, start, stop), [stop.loop.centroid]])
+    points, normals, loops, line, history, converged = _refine(slicer, line, start, stop, h, iterations, tolerance, name)
+    if "trimmed" in (start.kind, stop.kind) and len(line) >= 4:
+        # a rounded end: look again along the refined centerline, whose end direction is better
+        middle = line[len(line) // 2]
+        if start.kind == "trimmed":
+            start = find_end(slicer, None, line[1], line[2], middle, h, section_area, name, "start")
+        if stop.kind == "trimmed":
+            stop = find_end(slicer, None, line[-2], line[-3], middle, h, section_area, name, "end")
+        line = np.concatenate([[start.loop.centroid], _between(line[1:-1], start, stop), [stop.loop.centroid]])
+        points, normals, loops, line, more, converged = _refine(slicer, line, start, stop, h, iterations, tolerance, name)
+        history += more
+    return points, normals, loops, start, stop, history, converged, section_area
+
+
+def _same_surface(a: TowSurface, b: TowSurface) -> bool:
+    return bool(np.array_equal(a.vertices, b.vertices) and np.array_equal(a.faces, b.faces))
+
+
+def _recut(
+    slicer: Slicer, points: np.ndarray, normals: np.ndarray, ends: tuple[EndPlane, EndPlane], h: float,
+    section_area: float, name: str,
+) -> tuple[np.ndarray, np.ndarray, list[Loop], EndPlane, EndPlane]:
+    """Cut another surface of the tow at the given profile planes and end planes."""
+    middle = points[len(points) // 2]
+    cut: list[EndPlane] = []
+    for end, (near, inner), label in zip(ends, ((points[0], points[1]), (points[-1], points[-2])), ("start", "end"), strict=True):
+        again = recut_end(slicer, end, near, h, section_area)
+        cut.append(again if again is not None else find_end(slicer, flat_patches(slicer, h), near, inner, middle, h, section_area, name, label))
+    start, stop = cut
+    keep, loops = _slice_interior(slicer, points, normals, name, (start, stop))
+    return points[keep], normals[keep], loops, start, stop
+
+
+def tow_profiles(surface: TowSurface, params: Mapping[str, Any], stations_from: TowSurface | None = None) -> TowProfiles:
     """Profiles of one tow, spaced by the fiber-direction element size.
 
     Parameters
@@ -108,6 +160,13 @@ def tow_profiles(surface: TowSurface, params: Mapping[str, Any]) -> TowProfiles:
         ``fiber_element_size`` (length unit, paper 0.2 mm), ``centerline_iterations`` (int, default 5),
         ``centerline_tolerance`` (centroid movement that ends the refinement, relative to
         ``fiber_element_size``, default 0.05).
+    stations_from : TowSurface, optional
+        Another surface of the same tow (the one before de-penetration) that places the profile planes
+        and end planes; ``surface`` is then only cut at them. A local change of ``surface`` (a neighbour
+        pushed it in one place) then changes only the profiles there, so the tow's mesh, and every
+        matrix block it crosses, stays the same elsewhere. With arc-length stations on the changed
+        surface itself, every station moves (measured on the paper cell: 5,919 of 6,018 nodes of a warp,
+        by up to 2.5 µm, when one weft above it moved by 0.01 mm).
 
     Returns
     -------
@@ -130,26 +189,13 @@ def tow_profiles(surface: TowSurface, params: Mapping[str, Any]) -> TowProfiles:
         raise InputError(f"fiber_element_size must be > 0, got {h}", tow=name, field="fiber_element_size")
     iterations = int(_param(params, "centerline_iterations", 5))
     tolerance = float(_param(params, "centerline_tolerance", 0.05)) * h
-    slicer = Slicer(surface.vertices, surface.faces)
-    first = initial_centerline(slicer, surface.major_axis, h, name)
-    patches = flat_patches(slicer, h)
-    middle = first[len(first) // 2]
-    length0 = float(np.linalg.norm(np.diff(first, axis=0), axis=1).sum()) + h
-    section_area = abs(surface.volume) / max(length0, h)
-    start = find_end(slicer, patches, first[0], first[1], middle, h, section_area, name, "start")
-    stop = find_end(slicer, patches, first[-1], first[-2], middle, h, section_area, name, "end")
-    line = np.concatenate([[start.loop.centroid], _between(first, start, stop), [stop.loop.centroid]])
-    points, normals, loops, line, history, converged = _refine(slicer, line, start, stop, h, iterations, tolerance, name)
-    if "trimmed" in (start.kind, stop.kind) and len(line) >= 4:
-        # a rounded end: look again along the refined centerline, whose end direction is better
-        middle = line[len(line) // 2]
-        if start.kind == "trimmed":
-            start = find_end(slicer, None, line[1], line[2], middle, h, section_area, name, "start")
-        if stop.kind == "trimmed":
-            stop = find_end(slicer, None, line[-2], line[-3], middle, h, section_area, name, "end")
-        line = np.concatenate([[start.loop.centroid], _between(line[1:-1], start, stop), [stop.loop.centroid]])
-        points, normals, loops, line, more, converged = _refine(slicer, line, start, stop, h, iterations, tolerance, name)
-        history += more
+    guide = surface if stations_from is None else stations_from
+    slicer = Slicer(guide.vertices, guide.faces)
+    points, normals, loops, start, stop, history, converged, section_area = _stations(slicer, guide, h, iterations, tolerance)
+    recut = guide is not surface and not _same_surface(guide, surface)
+    if recut:
+        slicer = Slicer(surface.vertices, surface.faces)
+        points, normals, loops, start, stop = _recut(slicer, points, normals, (start, stop), h, section_area, name)
     delta = 0.25 * h
     loops, normals, realigned = realign(slicer, points, normals, loops, delta, (start, stop))
     all_loops = [start.loop, *loops, stop.loop]
@@ -174,5 +220,6 @@ def tow_profiles(surface: TowSurface, params: Mapping[str, Any]) -> TowProfiles:
         "profiles_realigned": realigned,
         "profile_area_min": float(min(lp.area for lp in all_loops)),
         "profile_area_max": float(max(lp.area for lp in all_loops)),
+        "stations_from": "surface before de-penetration" if recut else "surface",
     }
     return TowProfiles(name, surface.role, centroids, axes, flat, offsets, report)

@@ -13,6 +13,7 @@ from wovenflow.geometry.tube import tube_mesh
 from wovenflow.testing.geometries import elliptic_tube, s_binder_path, swept_tow
 from wovenflow.tows.profiles import tow_profiles
 from wovenflow.tows.slicing import Slicer
+from wovenflow.tows.sweep import sweep_tow
 
 from .conftest import PARAMS, S_BINDER, fine_s_binder, s_path
 
@@ -104,3 +105,43 @@ def test_bad_element_size_is_an_input_error():
     with pytest.raises(InputError) as err:
         tow_profiles(tow, {**PARAMS, "fiber_element_size": 0.0})
     assert err.value.field == "fiber_element_size"
+
+
+def _pushed(tow: TowSurface, x0: float, depth: float) -> TowSurface:
+    """The tow with its top pressed down by up to ``depth`` over about 0.6 long around x = x0 (a neighbour's push)."""
+    v = tow.vertices.copy()
+    bump = np.clip(1.0 - np.abs(v[:, 0] - x0) / 0.3, 0.0, None) * (v[:, 2] > 0)
+    v[:, 2] -= depth * bump
+    return tow.with_vertices(v)
+
+
+def test_a_local_push_changes_only_the_profiles_near_it_when_the_own_surface_places_them():
+    """Profile planes from the tow's surface before de-penetration: a push by a neighbour stays local, so the
+    tow's mesh (and each matrix block it crosses) stays the same away from it."""
+    path = np.column_stack([np.linspace(-2.0, 2.0, 41), np.zeros(41), 0.15 * np.sin(np.linspace(0.0, np.pi, 41))])
+    tow = swept_tow(path, 0.5, 0.1, n_around=48, major_axis=np.array([1.0, 0.0, 0.0]))
+    pushed = _pushed(tow, 0.9, 0.02)
+    reference = tow_profiles(tow, PARAMS)
+    local = tow_profiles(pushed, PARAMS, stations_from=tow)
+    assert local.report["stations_from"] == "surface before de-penetration"
+    assert len(local.centroids) == len(reference.centroids)
+    far = np.abs(reference.centroids[:, 0] - 0.9) > 0.3 + 2 * H
+    assert far.sum() > 0.6 * len(far)
+    same = [np.array_equal(local.loop(k), reference.loop(k)) for k in range(len(far))]
+    assert all(np.array(same)[far])
+    assert not all(same)  # and the push shows near it
+    assert np.array_equal(local.axes[far], reference.axes[far])
+    mesh_ref, mesh_local = sweep_tow(tow, reference, PARAMS), sweep_tow(pushed, local, PARAMS)
+    sections = len(far)
+    ref_nodes, local_nodes = mesh_ref.nodes.reshape(sections, -1, 3), mesh_local.nodes.reshape(sections, -1, 3)
+    assert np.array_equal(ref_nodes[far], local_nodes[far])  # the swept mesh is the same away from the push
+    # stations on the pushed surface itself move along the whole tow (what made every matrix block rerun)
+    own = tow_profiles(pushed, PARAMS)
+    assert not any(np.array_equal(own.loop(k), reference.loop(k)) for k in np.flatnonzero(far)[1:-1])
+
+
+def test_stations_from_the_same_surface_change_nothing():
+    tow = elliptic_tube(0.5, 0.1, 3.0, n_around=64, n_along=4)
+    a, b = tow_profiles(tow, PARAMS), tow_profiles(tow, PARAMS, stations_from=tow)
+    assert np.array_equal(a.centroids, b.centroids) and np.array_equal(a.axes, b.axes)
+    assert b.report["stations_from"] == "surface"
