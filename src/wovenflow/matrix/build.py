@@ -114,6 +114,8 @@ def matrix_mesh_of_skins(
     start = perf_counter()
     names = tuple(names)
     route = _route(str(params["engine"]), domain, params)
+    if route == "trim" and clipped_to_domain:
+        raise InputError("the trim route meshes a box grown around the domain: it needs the unclipped tow skins", field="matrix.route")
     if route == "trim" and not params["remesh"]:
         raise InputError("the trim route needs remesh: the boolean leaves elements unfit for analysis", field="matrix.remesh")
     if params["tet_tows"] and route != "embed":

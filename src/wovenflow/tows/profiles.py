@@ -137,13 +137,19 @@ def _same_surface(a: TowSurface, b: TowSurface) -> bool:
 def _recut(
     slicer: Slicer, points: np.ndarray, normals: np.ndarray, ends: tuple[EndPlane, EndPlane], h: float,
     section_area: float, name: str,
-) -> tuple[np.ndarray, np.ndarray, list[Loop], EndPlane, EndPlane]:
-    """Cut another surface of the tow at the given profile planes and end planes."""
-    middle = points[len(points) // 2]
+) -> tuple[np.ndarray, np.ndarray, list[Loop], EndPlane, EndPlane] | None:
+    """Cut another surface of the tow at the given profile planes and end planes.
+
+    ``None`` when an end plane no longer holds a full end profile of the new surface (a cap that
+    de-penetration moved in part, a tip pushed in past the trimmed plane): the caller then places the
+    profiles on the new surface itself.
+    """
     cut: list[EndPlane] = []
-    for end, (near, inner), label in zip(ends, ((points[0], points[1]), (points[-1], points[-2])), ("start", "end"), strict=True):
+    for end, near in zip(ends, (points[0], points[-1]), strict=True):
         again = recut_end(slicer, end, near, h, section_area)
-        cut.append(again if again is not None else find_end(slicer, flat_patches(slicer, h), near, inner, middle, h, section_area, name, label))
+        if again is None or again.loop.area < 0.25 * section_area:
+            return None
+        cut.append(again)
     start, stop = cut
     keep, loops = _slice_interior(slicer, points, normals, name, (start, stop))
     return points[keep], normals[keep], loops, start, stop
@@ -192,10 +198,16 @@ def tow_profiles(surface: TowSurface, params: Mapping[str, Any], stations_from: 
     guide = surface if stations_from is None else stations_from
     slicer = Slicer(guide.vertices, guide.faces)
     points, normals, loops, start, stop, history, converged, section_area = _stations(slicer, guide, h, iterations, tolerance)
-    recut = guide is not surface and not _same_surface(guide, surface)
-    if recut:
+    placed_by = "surface"
+    if guide is not surface and not _same_surface(guide, surface):
         slicer = Slicer(surface.vertices, surface.faces)
-        points, normals, loops, start, stop = _recut(slicer, points, normals, (start, stop), h, section_area, name)
+        again = _recut(slicer, points, normals, (start, stop), h, section_area, name)
+        if again is None:
+            points, normals, loops, start, stop, history, converged, _ = _stations(slicer, surface, h, iterations, tolerance)
+            placed_by = "surface (its ends moved)"
+        else:
+            points, normals, loops, start, stop = again
+            placed_by = "surface before de-penetration"
     delta = 0.25 * h
     loops, normals, realigned = realign(slicer, points, normals, loops, delta, (start, stop))
     all_loops = [start.loop, *loops, stop.loop]
@@ -220,6 +232,6 @@ def tow_profiles(surface: TowSurface, params: Mapping[str, Any], stations_from: 
         "profiles_realigned": realigned,
         "profile_area_min": float(min(lp.area for lp in all_loops)),
         "profile_area_max": float(max(lp.area for lp in all_loops)),
-        "stations_from": "surface before de-penetration" if recut else "surface",
+        "stations_from": placed_by,
     }
     return TowProfiles(name, surface.role, centroids, axes, flat, offsets, report)

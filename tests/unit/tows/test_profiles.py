@@ -145,3 +145,19 @@ def test_stations_from_the_same_surface_change_nothing():
     a, b = tow_profiles(tow, PARAMS), tow_profiles(tow, PARAMS, stations_from=tow)
     assert np.array_equal(a.centroids, b.centroids) and np.array_equal(a.axes, b.axes)
     assert b.report["stations_from"] == "surface"
+
+
+def test_a_cap_that_de_penetration_moved_in_part_falls_back_to_profiles_on_the_new_surface():
+    """Half of one cap pushed in by 2 um: the old cap plane holds no full end profile of the new surface, so
+    the profiles are placed on the new surface itself (as without ``stations_from``) and the tow still meshes."""
+    tow = elliptic_tube(0.5, 0.1, 3.0, n_around=64, n_along=16)
+    v = tow.vertices.copy()
+    rim = (np.abs(v[:, 0] - 1.5) < 1e-9) & (v[:, 2] > 0.0)
+    v[rim] -= 0.002 * np.array([1.0, 0.0, 1.0]) / np.sqrt(2.0)
+    pushed = tow.with_vertices(v)
+    profiles = tow_profiles(pushed, PARAMS, stations_from=tow)
+    assert profiles.report["stations_from"] == "surface (its ends moved)"
+    own = tow_profiles(pushed, PARAMS)
+    assert np.array_equal(profiles.centroids, own.centroids)
+    assert min(abs(profiles.loop(k)[:, 1]).max() for k in range(len(profiles.centroids))) > 0.1  # no flat end loop
+    sweep_tow(pushed, profiles, PARAMS)  # meshes (raised 'a local axis misses the profile' before)
