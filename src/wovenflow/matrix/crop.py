@@ -74,6 +74,8 @@ def crop_skin(tow: TowMesh, box: np.ndarray, margin: float) -> Skin:
     key = np.sort(faces, axis=1)
     _, group, counts = np.unique(key, axis=0, return_inverse=True, return_counts=True)
     group = group.ravel()
+    if counts.max() > 2:  # not a valid solid mesh (a face of three elements): no crop, the whole skin
+        return tow_skin(tow)
     shared = np.flatnonzero(counts[group] == 2)
     order = shared[np.argsort(group[shared], kind="stable")].reshape(-1, 2)  # the two sides of each inner face
     a, b = order[:, 0], order[:, 1]
