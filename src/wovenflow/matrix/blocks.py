@@ -54,6 +54,16 @@ def _box_of(domain: DomainSurface, params: Mapping[str, Any]) -> tuple[np.ndarra
     return block_boxes(domain.box, counts), counts
 
 
+def _block_of(domain: DomainSurface, params: Mapping[str, Any]) -> tuple[int, np.ndarray, DomainSurface, tuple[int, int, int]]:
+    """``(index, box (2, 3), box surface, grid counts)`` of the block ``params["block"]`` names."""
+    boxes, counts = _box_of(domain, params)
+    index = int(params["block"])
+    if not 0 <= index < len(boxes):
+        raise InputError(f"block {index} is outside the {counts} grid", field="matrix.block")
+    box = boxes[index]
+    return index, box, DomainSurface.from_box(box[0], box[1], source=f"matrix block {index}"), counts
+
+
 def _reaches_into(tow: TowMesh, box: np.ndarray, tol: float) -> bool:
     """True when the tow's nodes span a box that overlaps ``box`` by more than ``tol`` on every axis."""
     lo, hi = tow.nodes.min(axis=0), tow.nodes.max(axis=0)
@@ -82,12 +92,7 @@ def block_skins(tows: Sequence[TowMesh], domain: DomainSurface, params: Mapping[
         the block's mesh, as they were.
 
     """
-    boxes, counts = _box_of(domain, params)
-    index = int(params["block"])
-    if not 0 <= index < len(boxes):
-        raise InputError(f"block {index} is outside the {counts} grid", field="matrix.block")
-    box = boxes[index]
-    block = DomainSurface.from_box(box[0], box[1], source=f"matrix block {index}")
+    index, box, block, _ = _block_of(domain, params)
     tol = 1e-9 * float(np.linalg.norm(np.ptp(domain.bounds, axis=0)))
     margin = 0.5 * float(params["edge_length"])
     names, skins, cropped = [], [], 0
@@ -134,12 +139,7 @@ def block_matrix_mesh_of_skins(
         box; ``report["block"]`` and ``report["block_box"]`` say which block it is.
 
     """
-    boxes, counts = _box_of(domain, params)
-    index = int(params["block"])
-    if not 0 <= index < len(boxes):
-        raise InputError(f"block {index} is outside the {counts} grid", field="matrix.block")
-    box = boxes[index]
-    block = DomainSurface.from_box(box[0], box[1], source=f"matrix block {index}")
+    index, box, block, counts = _block_of(domain, params)
     scale = float(np.linalg.norm(np.ptp(domain.bounds, axis=0))) / float(np.linalg.norm(box[1] - box[0]))
     local = {k: v for k, v in params.items() if k not in ("blocks", "block")}
     local["epsilon"] = float(params["epsilon"]) * scale
