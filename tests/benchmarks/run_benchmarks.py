@@ -8,7 +8,8 @@ Cases (``--cases`` picks a subset, by name):
 ``fiber``       ``tows.fiber_element_size`` x 1.1, rerun
 ``edge``        ``matrix.edge_length`` x 1.1, rerun (must run no tow task)
 ``sweep``       ``wovenflow sweep`` over fiber element sizes 0.4, 0.3, 0.2 on a fresh store, against
-                three separate cold runs (one fresh store each)
+                three separate cold runs (one fresh store each; the workflow's own size is the ``cold``
+                case when that ran too)
 ``dask``        the cold run on a 2-worker dask LocalCluster (``--scheduler distributed --workers 2``)
 ``scaling``     the per-tow stages only (``tow_stages.py``) on 1, 4 and 16 tessellated unit cells
                 (``--cells``), on 1 and 2 worker processes: the curve and the parallel efficiency
@@ -323,7 +324,13 @@ def main(argv: list[str] | None = None) -> int:
                      "cached": sum(sum(v["cached"] for v in r["stages"].values()) for r in records)}
         rows.append(sweep_row)
         separate = []
+        cold_row = next((r for r in rows if r["case"] == "cold"), None)
         for size in SWEEP_SIZES:
+            if cold_row is not None and float(size) == wf.tows.fiber_element_size:
+                # the same configuration on a fresh store: the cold case already measured it
+                separate.append(cold_row)
+                log(f"cold, fiber {size} (alone): the cold case, {cold_row['wall_s']} s")
+                continue
             separate.append(case(f"cold, fiber {size} (alone)", [f"tows.fiber_element_size={size}"],
                                  store_dir=work / f"store-fiber-{size}", out_dir=work / f"out-fiber-{size}"))
         total = sum(r["wall_s"] for r in separate)
