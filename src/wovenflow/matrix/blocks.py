@@ -99,8 +99,9 @@ def block_skins(tows: Sequence[TowMesh], domain: DomainSurface, params: Mapping[
     for tow in tows:
         if not _reaches_into(tow, box, tol):
             continue
-        skin = crop_skin(tow, box, margin)
-        cropped += int(not kept_elements(tow, box, margin).all())
+        kept = kept_elements(tow, box, margin)
+        skin = crop_skin(tow, box, margin, kept)
+        cropped += int(not kept.all())
         if np.all((skin[0] >= box[0]) & (skin[0] <= box[1])):
             clipped = skin  # wholly inside: the exact skin
         else:

@@ -43,7 +43,7 @@ def _element_faces(tow: TowMesh) -> tuple[np.ndarray, np.ndarray]:
     return np.concatenate(faces), np.concatenate(owners)
 
 
-def crop_skin(tow: TowMesh, box: np.ndarray, margin: float) -> Skin:
+def crop_skin(tow: TowMesh, box: np.ndarray, margin: float, kept: np.ndarray | None = None) -> Skin:
     """The closed outward skin of the elements of ``tow`` that reach near ``box``.
 
     Parameters
@@ -53,6 +53,8 @@ def crop_skin(tow: TowMesh, box: np.ndarray, margin: float) -> Skin:
         ``[lo, hi]`` corners (length unit).
     margin : float
         Elements whose node box meets ``box`` grown by this much are kept.
+    kept : (elements,) bool, optional
+        ``kept_elements(tow, box, margin)`` when the caller has it already.
 
     Returns
     -------
@@ -63,7 +65,7 @@ def crop_skin(tow: TowMesh, box: np.ndarray, margin: float) -> Skin:
         the box. ``tow_skin(tow)`` itself when every element is kept; empty when none is.
 
     """
-    kept = kept_elements(tow, box, margin)
+    kept = kept_elements(tow, box, margin) if kept is None else kept
     if kept.all():
         return tow_skin(tow)
     if not kept.any():
