@@ -51,7 +51,12 @@ _CHUNK_BYTES = 32 << 20
 
 def _codec(dtype: np.dtype) -> BloscCodec:
     # Byte-shuffle helps integer connectivity (about 20x over the default codec); floats likewise.
-    return BloscCodec(cname="zstd", clevel=5, shuffle="shuffle" if dtype.itemsize > 1 else "noshuffle")
+    # Levels measured on the paper cell (CPU per MiB, size): deck text at zstd 1 encodes 6x faster than at 5 and
+    # comes out smaller (40 % vs 43 % of the text; its 640 MB of decks and VTU took 15 s to commit at 5);
+    # node and connectivity arrays at 3 encode 1.6-2.8x faster than at 5 for 0.2-2.7 % more bytes.
+    if dtype.itemsize == 1:
+        return BloscCodec(cname="zstd", clevel=1, shuffle="noshuffle")
+    return BloscCodec(cname="zstd", clevel=3, shuffle="shuffle")
 
 
 def _chunks(array: np.ndarray) -> tuple[int, ...]:
