@@ -482,9 +482,11 @@ def sweep(
 
     Variants share the store, so upstream artifacts common to several variants are computed once: the
     geometry and the input-surface de-penetration are run first (once), then the variants. With the
-    ``processes`` scheduler up to ``parallel`` variants run at once (default: as many as there are
-    workers), each with its share of the workers, so the single-threaded matrix meshing of two variants
-    overlaps. Records come back in the order of the combinations; a failed variant raises
+    ``processes`` scheduler up to ``parallel`` variants run at once (default 2), each with all the
+    workers (up to ``parallel * workers`` processes): the serial parts of one variant (a matrix in one
+    piece, the assembly, the export) overlap another's work, and the last variant, alone, still has every
+    core (with a share each, a paper-cell sweep ran its third variant on one worker while the other idled
+    for 27 min). Records come back in the order of the combinations; a failed variant raises
     :class:`RunFailed` once every variant has finished.
     """
     import itertools
@@ -496,7 +498,7 @@ def sweep(
     first = _load(workflow, base_overrides)
     sched = scheduler or first.workflow.runtime.scheduler
     n_workers = workers or first.workflow.runtime.workers
-    lanes = max(1, min(len(combos), parallel if parallel is not None else (n_workers if sched == "processes" else 1)))
+    lanes = max(1, min(len(combos), parallel if parallel is not None else (2 if sched == "processes" else 1)))
     if sched in ("sync", "threads"):
         lanes = 1  # tasks would share this process: the TetWild adapter changes the working directory
 
@@ -518,9 +520,8 @@ def sweep(
     shared = [f"{k}={v}" for k, v in zip(keys, combos[0], strict=True)]
     run(workflow, store=store, out=os.devnull, scheduler=sched, workers=n_workers,
         overrides=base_overrides + shared, until="surface_depenetrate")
-    share = max(1, n_workers // lanes)
     with ThreadPoolExecutor(max_workers=lanes, thread_name_prefix="wovenflow-variant") as pool:
-        futures = [pool.submit(one, combo, share, None) for combo in combos]
+        futures = [pool.submit(one, combo, n_workers, None) for combo in combos]
         outcomes = []
         for future in futures:
             try:

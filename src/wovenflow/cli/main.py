@@ -49,7 +49,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("sweep", help="run one variant per combination of --vary values")
     _common_run_args(p)
     p.add_argument("--vary", action="append", required=True, metavar="KEY=V1,V2,...")
-    p.add_argument("--parallel", type=int, metavar="N", help="variants run at once (processes scheduler; default: workers)")
+    p.add_argument("--parallel", type=int, metavar="N", help="variants run at once, each with all the workers (processes scheduler; default 2)")
     p.add_argument("--out", help="parent output folder")
     p.add_argument("--scheduler")
     p.add_argument("--workers", type=int)
