@@ -110,8 +110,9 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
             return all(label in results for labels in r.inputs.values() for label in labels)
 
         run_wave([r for r in phase1 if r.stage.name == "tow_surface"], inputs_ready)
-        neighbours = run_neighbours({"tows": [results[f"tow_surface[{s.name}]"] for s in sources]},
-                                    by_label["neighbours"].params, scratch)
+        # with the domain, as the pipeline does: a box domain splits the matrix into blocks (model_requests)
+        neighbours = run_neighbours({"tows": [results[f"tow_surface[{s.name}]"] for s in sources],
+                                     "domain": [results["domain"]]}, by_label["neighbours"].params, scratch)
         wanted = set(tows) if tows is not None else None
         requests = [r for r in model_requests(wf, neighbours) if r.tow is not None]
         if wanted is not None:
