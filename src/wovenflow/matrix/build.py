@@ -135,19 +135,23 @@ def matrix_mesh_of_skins(
     t_mesh = perf_counter()
 
     # owners of the matrix boundary faces
+    # (embed: the tet across each face decides, and the probe is a check on it; a probe that lands in no
+    # tow -- a sliver of matrix where two tows touch within the envelope -- is no witness, only doubtful)
     if route == "embed":
         element, face, owner = face_owners_by_neighbour(tets, labels)
-        probe, _ = face_owners_by_probe(points, tets, element, face, coarse, domain)
-        disagree = int(np.count_nonzero(probe != owner))
-        doubtful = 0
+        probe, confidence = face_owners_by_probe(points, tets, element, face, coarse, domain)
+        witnessed = confidence >= 0.5
+        disagree = int(np.count_nonzero(witnessed & (probe != owner)))
     else:
         matrix_ids = np.flatnonzero(labels == -1)
         element, face = boundary_faces(tets[matrix_ids])
         element = matrix_ids[element]
         owner, confidence = face_owners_by_probe(points, tets, element, face, coarse, domain)
+        witnessed = confidence >= 0.5
         disagree = 0
-        doubtful = int(np.count_nonzero(confidence < 0.5))
-    centroids, normals, _ = face_geometry(points, tets, element, face)
+    centroids, normals, face_areas = face_geometry(points, tets, element, face)
+    doubtful = int(np.count_nonzero(~witnessed))
+    doubtful_area = float(face_areas[~witnessed].sum())
     on_domain = owner == -1
     side = box_sides_by_position(centroids, normals, domain.box) if domain.is_box else np.zeros(len(owner), dtype=np.int64)
     keep_tets = np.ones(len(tets), dtype=bool) if params["tet_tows"] else labels == -1
@@ -246,6 +250,7 @@ def matrix_mesh_of_skins(
         "clipped_skin_area": {n: surface_area(s) for n, s in zip(names, clipped, strict=True)},
         "owner_probe_disagreements": disagree,
         "owner_doubtful_faces": doubtful,
+        "owner_doubtful_area": doubtful_area,
         "tow_region_tets": len(tow_region_tets),
         "time_skins_s": t_skins - start,
         "time_mesh_s": t_mesh - t_skins,

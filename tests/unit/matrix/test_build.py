@@ -44,6 +44,14 @@ def _weave():
     ]
 
 
+def _pressed_weave():
+    """The weave with the tows pressed 0.002 into each other: a lens of contact that fTetWild's envelope blurs."""
+    return [
+        cylinder_tow_mesh(0.45, 0.2, 2.4, center=(0, 0, -0.199), n_around=16, n_radial=1, n_along=8, name="warp"),
+        cylinder_tow_mesh(0.45, 0.2, 2.4, axis=(0, 1, 0), center=(0, 0, 0.199), n_around=16, n_radial=1, n_along=8, name="weft"),
+    ]
+
+
 def _cylinder_domain():
     cyl = trimesh.creation.cylinder(radius=0.9, height=1.0, sections=32)
     return DomainSurface(np.asarray(cyl.vertices), np.asarray(cyl.faces), source="cylinder")
@@ -65,6 +73,12 @@ def one_tow_csg(tmp_path_factory):
 def weave(tmp_path_factory):
     tows = _weave()
     return tows, BOX, matrix_mesh(tows, BOX, {**PARAMS, "tet_tows": True}, tmp_path_factory.mktemp("weave"))
+
+
+@pytest.fixture(scope="module")
+def pressed_weave(tmp_path_factory):
+    tows = _pressed_weave()
+    return tows, BOX, matrix_mesh(tows, BOX, {**PARAMS, "tet_tows": True}, tmp_path_factory.mktemp("pressed"))
 
 
 @pytest.fixture(scope="module")
@@ -125,14 +139,18 @@ def test_no_matrix_centroid_inside_a_tow(case, request):
         assert winding_numbers(v, f, centroids).max() < 0.5
 
 
-@pytest.mark.parametrize("case", CASES)
+@pytest.mark.parametrize("case", [*CASES, "pressed_weave"])
 def test_cavity_faces_cover_the_tow_skins(case, request):
     tows, domain, mesh = request.getfixturevalue(case)
     tol = _tolerance(domain, mesh)
+    # a probe that lands in a tow always agrees with the tet across the face; one that lands in no tow
+    # (matrix slivers where tows touch within fTetWild's envelope: one face in a CI run of "weave", 0-4
+    # in runs of "pressed_weave"; its output varies from run to run) is doubtful: a tiny area, and the
+    # face still passes the distance checks below
     assert mesh.report["owner_probe_disagreements"] == 0
-    # a probe that lands in no tow (fTetWild's output varies from run to run: seen once in a CI run on the
-    # csg route); its face still has to pass the distance checks below
-    assert mesh.report["owner_doubtful_faces"] <= max(1, 1e-3 * len(mesh.boundary_element))
+    cavity_area = sum(mesh.report["cavity_area"].values())
+    assert mesh.report["owner_doubtful_area"] <= 1e-3 * cavity_area
+    assert (mesh.report["owner_doubtful_area"] > 0) == (mesh.report["owner_doubtful_faces"] > 0)
     for tow, skin in zip(tows, _clipped(tows, domain), strict=True):
         element, face = mesh.cavity(tow.name)
         assert len(element) > 0
@@ -148,7 +166,7 @@ def test_cavity_faces_cover_the_tow_skins(case, request):
         assert back.max() < tol
         p = skin[0][skin[1][lateral]]
         lateral_area = 0.5 * np.linalg.norm(np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), axis=1).sum()
-        if case != "weave":  # crossing tows hide a small touching patch from the matrix
+        if case not in ("weave", "pressed_weave"):  # crossing tows hide a small touching patch from the matrix
             assert areas.sum() == pytest.approx(lateral_area, rel=0.01)
         else:
             assert 0.9 * lateral_area < areas.sum() < 1.001 * lateral_area
