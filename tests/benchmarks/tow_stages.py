@@ -65,9 +65,12 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
 
     ``tows`` restricts the contact stages to those tows (their neighbours are still meshed).
     """
+    from dask.multiprocessing import get_context
+
     from wovenflow.config.loading import load_workflow_file
     from wovenflow.pipeline import geometry_requests, model_requests, tow_sources
     from wovenflow.pipeline_tasks import run_neighbours
+    from wovenflow.runtime.schedulers import WORKER_ENVIRON, environ_defaults
 
     wall0 = time.perf_counter()
     wf, base_dir, _ = load_workflow_file(workflow, list(overrides))
@@ -80,8 +83,9 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
     scratch = {"scratch_dir": str(Path.cwd())}
     domain_req = by_label["domain"]
     results["domain"], _, _ = _task("domain", {}, dict(domain_req.params), {**scratch, "files": domain_req.files})
-    pool: Executor = ProcessPoolExecutor(workers) if workers > 0 else _Inline()
-    with pool:
+    # the processes scheduler's workers: dask's start method (spawn) and environment (one BLAS thread)
+    pool: Executor = ProcessPoolExecutor(workers, mp_context=get_context()) if workers > 0 else _Inline()
+    with environ_defaults(WORKER_ENVIRON), pool:
         def run_wave(requests: list[Any], ready: Callable[[Any], bool]) -> None:
             pending = list(requests)
             running: dict[Future[Any], Any] = {}

@@ -28,9 +28,16 @@ from wovenflow.runtime.execute import TaskTimeout, WorkerLost, client_identity, 
 from wovenflow.runtime.graph import Plan
 from wovenflow.runtime.store import ArtifactStore
 
-__all__ = ["SCHEDULERS", "build_graph", "dask_key", "open_scheduler", "run_plan"]
+__all__ = ["SCHEDULERS", "WORKER_ENVIRON", "build_graph", "dask_key", "environ_defaults", "open_scheduler", "run_plan"]
 
 SCHEDULERS = ("sync", "threads", "processes", "distributed")
+
+#: Set in ``processes`` workers unless the user set them, as dask distributed's nanny does for its workers
+#: (``distributed.nanny.pre-spawn-environ``): one BLAS thread per worker process. With numpy's default of
+#: one per core, the two workers of the paper cell each ran two BLAS threads that spun while waiting:
+#: ``tow_mesh`` took 12.5 s of CPU for 6.6 s of wall alone, and 14-15 task-s on 2 workers against 7.5-8.8 s
+#: with one thread (the per-tow stages 31-35 s against 28-30 s of wall).
+WORKER_ENVIRON = {"OMP_NUM_THREADS": "1", "MKL_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1"}
 
 
 def dask_key(stage: str, key: str) -> str:
@@ -68,14 +75,15 @@ def open_scheduler(scheduler: str, workers: int) -> Iterator[Any]:
         from dask.multiprocessing import get_context, initialize_worker_process
 
         os.environ.setdefault("PYTHONHASHSEED", "6640")  # what dask sets for its own pools
-        pool = ProcessPoolExecutor(workers, mp_context=get_context(),
-                                   initializer=partial(initialize_worker_process, user_initializer=None))
         # chunksize 1: dask's default hands a worker 6 ready tasks at once, run one after another, so two long
         # tasks could queue in one worker while the other idled
-        try:
-            yield lambda graph, keys: multiprocessing_get(graph, keys, num_workers=workers, pool=pool, chunksize=1)
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
+        with environ_defaults(WORKER_ENVIRON):  # the pool starts its workers on demand: held while it lives
+            pool = ProcessPoolExecutor(workers, mp_context=get_context(),
+                                       initializer=partial(initialize_worker_process, user_initializer=None))
+            try:
+                yield lambda graph, keys: multiprocessing_get(graph, keys, num_workers=workers, pool=pool, chunksize=1)
+            finally:
+                pool.shutdown(wait=True, cancel_futures=True)
     elif scheduler == "distributed" or scheduler.startswith("tcp://"):
         from distributed import Client, LocalCluster
 
@@ -96,6 +104,21 @@ def open_scheduler(scheduler: str, workers: int) -> Iterator[Any]:
                 cluster.close()
     else:
         raise ValueError(f"unknown scheduler {scheduler!r}: use one of {', '.join(SCHEDULERS)} or tcp://host:port")
+
+
+@contextlib.contextmanager
+def environ_defaults(defaults: Mapping[str, str]) -> Iterator[None]:
+    """Set the variables of ``defaults`` that are not set (inherited by processes started meanwhile); restore after.
+
+    Libraries already loaded in this process read them at load time, so this process keeps its own threads.
+    """
+    added = [name for name in defaults if name not in os.environ]
+    os.environ.update({name: defaults[name] for name in added})
+    try:
+        yield
+    finally:
+        for name in added:
+            os.environ.pop(name, None)
 
 
 def run_plan(plan: Plan, store: ArtifactStore, run_id: str, get: Any, options: Mapping[str, Any]) -> dict[str, Any]:

@@ -1,10 +1,14 @@
-"""The processes scheduler hands out one task at a time, so no task waits behind another in a worker's batch."""
+"""The processes scheduler hands out one task at a time, so no task waits behind another in a worker's batch,
+and its workers run one BLAS thread each unless the user chose otherwise."""
 
 from __future__ import annotations
 
+import os
+
+import pytest
 from dask._task_spec import Task
 
-from wovenflow.runtime.schedulers import open_scheduler
+from wovenflow.runtime.schedulers import WORKER_ENVIRON, open_scheduler
 from wovenflow.testing.tasks import sleep_then_pid
 
 
@@ -19,3 +23,17 @@ def test_two_long_tasks_ready_together_run_at_the_same_time_on_two_processes() -
     (pid_a, start_a, end_a), (pid_b, start_b, end_b) = runs["long_a"], runs["long_b"]
     assert pid_a != pid_b
     assert max(start_a, start_b) < min(end_a, end_b)  # they overlapped
+
+
+def test_processes_workers_run_one_blas_thread_unless_the_user_set_it(monkeypatch: pytest.MonkeyPatch) -> None:
+    names = sorted(WORKER_ENVIRON)
+    assert "OPENBLAS_NUM_THREADS" in names
+    for name in names:
+        monkeypatch.delenv(name, raising=False)
+    monkeypatch.setenv("MKL_NUM_THREADS", "3")  # the user's own choice is kept
+    graph = {name: Task(name, os.getenv, name) for name in names}
+    with open_scheduler("processes", 2) as get:
+        seen = dict(zip(names, get(graph, names), strict=True))
+        assert os.environ.get("OPENBLAS_NUM_THREADS") == "1"  # held while the pool lives: it starts workers on demand
+    assert seen == {**WORKER_ENVIRON, "MKL_NUM_THREADS": "3"}
+    assert "OPENBLAS_NUM_THREADS" not in os.environ and os.environ["MKL_NUM_THREADS"] == "3"  # restored
