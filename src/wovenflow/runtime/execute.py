@@ -18,6 +18,7 @@ schedulers) is never killed.
 
 from __future__ import annotations
 
+import copy
 import ctypes
 import importlib
 import os
@@ -28,9 +29,12 @@ import threading
 import time
 import traceback
 import uuid
+from collections import OrderedDict
 from collections.abc import Callable, Iterator, Mapping
 from contextlib import contextmanager
 from typing import Any
+
+import numpy as np
 
 from wovenflow.data.payload import decode, encode
 from wovenflow.errors import WovenflowError
@@ -43,6 +47,67 @@ __all__ = ["FAILED", "TaskTimeout", "WorkerLost", "client_identity", "execute_no
 FAILED = "__wovenflow_failed__"
 
 _STORES: dict[str, ArtifactStore] = {}
+
+
+class _RecentArtifacts:
+    """The artifacts this process read or committed lately in one run.
+
+    A neighbour's mesh read again by the next task then costs a copy instead of a store read (about 20 ms
+    for a tow mesh's 9 arrays; a contact task reads the meshes of about ten tows, and each mesh is read by
+    the tasks of all its neighbours). Entries are immutable (content-addressed) and verified when first read; every hit hands out copies of
+    the arrays and attributes, so a stage that changes its inputs in place changes nothing here. Held for
+    one run id at a time (a new run starts empty) and within ``limit`` bytes (least recently used out
+    first; an artifact larger than a quarter of it is never held).
+    """
+
+    def __init__(self, limit: int = 256 << 20) -> None:
+        self.limit = limit
+        self._run = ""
+        self._entries: OrderedDict[tuple[str, str, str], tuple[dict[str, Any], dict[str, Any], int]] = OrderedDict()
+        self._bytes = 0
+
+    def _for_run(self, run_id: str) -> None:
+        if run_id != self._run:
+            self._entries.clear()
+            self._bytes, self._run = 0, run_id
+
+    def get(self, run_id: str, where: tuple[str, str, str]) -> tuple[dict[str, Any], dict[str, Any]] | None:
+        self._for_run(run_id)
+        entry = self._entries.get(where)
+        if entry is None:
+            return None
+        self._entries.move_to_end(where)
+        return _copied(entry[0], entry[1])
+
+    def put(self, run_id: str, where: tuple[str, str, str], arrays: Mapping[str, Any], attrs: Mapping[str, Any]) -> None:
+        self._for_run(run_id)
+        size = sum(int(getattr(a, "nbytes", 0)) for a in arrays.values())
+        if size > self.limit // 4 or where in self._entries:
+            return
+        held, held_attrs = _copied(arrays, attrs)
+        self._entries[where] = (held, held_attrs, size)
+        self._bytes += size
+        while self._bytes > self.limit:
+            _, (_, _, freed) = self._entries.popitem(last=False)
+            self._bytes -= freed
+
+
+def _copied(arrays: Mapping[str, Any], attrs: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
+    return {name: np.array(a, copy=True) for name, a in arrays.items()}, copy.deepcopy(dict(attrs))
+
+
+_RECENT = _RecentArtifacts()
+
+
+def _read_input(store: ArtifactStore, run_id: str, stage: str, key: str) -> tuple[dict[str, Any], dict[str, Any]]:
+    """``(arrays, attrs)`` of a committed input, from this process's recent artifacts when there."""
+    where = (store.root, stage, key)
+    held = _RECENT.get(run_id, where)
+    if held is not None:
+        return held
+    arrays, attrs = store.read(stage, key)
+    _RECENT.put(run_id, where, arrays, attrs)
+    return arrays, attrs
 
 
 def _store(root: str) -> ArtifactStore:
@@ -190,7 +255,7 @@ def execute_node(
         with _deadline(timeout, message, on_expire, may_kill, hard) as dog:
             func = resolve(node["func"])  # first: importing the stage registers its container types
             inputs = {
-                name: [decode(*store.read(s, k)) for s, k in entries] for name, entries in node["inputs"].items()
+                name: [decode(*_read_input(store, run_id, s, k)) for s, k in entries] for name, entries in node["inputs"].items()
             }
             with tempfile.TemporaryDirectory(prefix=f"wf-{stage}-") as scratch:
                 context = {"scratch_dir": scratch, "label": label, "tow": node.get("tow"), "files": dict(node.get("files", {}))}
@@ -198,6 +263,7 @@ def execute_node(
             arrays, attrs = encode(result)
             seconds = time.perf_counter() - start
             outcome = store.commit(stage, key, arrays, attrs, {**node["manifest"], "seconds": seconds})
+            _RECENT.put(run_id, (store.root, stage, key), arrays, attrs)  # a later task here may read it
     except Exception as exc:
         if dog is not None and dog.fired:
             return _failed(store, run_id, base, options, TaskTimeout(message), time.perf_counter() - start, recorded=True)

@@ -18,6 +18,7 @@ half-written entry is never read. Nothing ever opens a shared path with ``mode="
 
 from __future__ import annotations
 
+import asyncio
 import contextlib
 import datetime as _dt
 import json
@@ -32,8 +33,10 @@ from typing import Any
 import fsspec
 import numpy as np
 import zarr
+import zarr.api.asynchronous
 import zarr.storage
 from zarr.codecs import BloscCodec
+from zarr.core.sync import sync  # zarr's own loop, as its synchronous API uses (works under a running loop)
 
 from wovenflow.errors import StoreError
 from wovenflow.runtime.keys import array_digest, canonical_json, digest_bytes
@@ -71,12 +74,45 @@ def _now() -> str:
     return _dt.datetime.now(_dt.UTC).isoformat(timespec="milliseconds")
 
 
-def _contents(group: Any) -> tuple[dict[str, Any], dict[str, Any], dict[str, np.ndarray]]:
-    """``(manifest, attrs, arrays)`` of an opened artifact group."""
+class _Unopenable(Exception):
+    """The group of an entry could not be opened (raised as :class:`StoreError`, the entry left in place)."""
+
+
+async def _read_group(zstore: Any) -> tuple[dict[str, Any], dict[str, Any], dict[str, np.ndarray]]:
+    """``(manifest, attrs, arrays)`` of an artifact group, its arrays read concurrently.
+
+    One array at a time, each read waits on zarr's I/O loop: 22 ms for a tow mesh's 9 arrays (0.65 MB)
+    against 12.6 ms gathered, on the paper cell; a ``touch`` task reads about ten such meshes.
+    """
+    try:
+        group = await zarr.api.asynchronous.open_group(store=zstore, mode="r")
+    except Exception as exc:
+        raise _Unopenable(str(exc)) from exc
     manifest = dict(group.attrs[_MANIFEST])
     attrs = dict(group.attrs[_ATTRS])
-    arrays = {name: np.asarray(group[name][...]) for name in manifest["outputs"]}
-    return manifest, attrs, arrays
+
+    async def one(name: str) -> np.ndarray:
+        array: Any = await group.getitem(name)
+        return np.asarray(await array.getitem(Ellipsis))
+
+    names = list(manifest["outputs"])
+    values = await asyncio.gather(*(one(name) for name in names))
+    return manifest, attrs, dict(zip(names, values, strict=True))
+
+
+async def _write_group(zstore: Any, arrays: Mapping[str, np.ndarray], attributes: Mapping[str, Any]) -> None:
+    """Create a group holding ``arrays`` (written concurrently) and ``attributes``."""
+    group = await zarr.api.asynchronous.open_group(store=zstore, mode="w-")
+
+    async def one(name: str, value: np.ndarray) -> None:
+        array = np.ascontiguousarray(value)
+        target = await group.create_array(
+            name, shape=array.shape, dtype=array.dtype, chunks=_chunks(array), compressors=_codec(array.dtype), fill_value=0
+        )
+        await target.setitem(Ellipsis, array)
+
+    await asyncio.gather(*(one(name, value) for name, value in arrays.items()))
+    await group.update_attributes(dict(attributes))
 
 
 class CommitResult(str):
@@ -205,7 +241,7 @@ class ArtifactStore:
         recomputes it instead of reading garbage.
         """
         try:
-            manifest, attrs, arrays = _contents(self._open(stage, key))
+            manifest, attrs, arrays = self._contents(stage, key)
         except StoreError:
             raise
         except Exception as exc:
@@ -222,6 +258,15 @@ class ArtifactStore:
                 )
         return arrays, attrs
 
+    def _contents(self, stage: str, key: str) -> tuple[dict[str, Any], dict[str, Any], dict[str, np.ndarray]]:
+        path = self._group_path(stage, key)
+        if path is None:
+            raise StoreError(f"artifact {stage}/{key[:12]} is not in the store {self.root}")
+        try:
+            return sync(_read_group(self._zarr_store(path, read_only=True)))
+        except _Unopenable as exc:
+            raise StoreError(f"artifact {stage}/{key[:12]} cannot be opened: {exc}") from exc
+
     @staticmethod
     def _check(manifest: Mapping[str, Any], arrays: Mapping[str, np.ndarray], attrs: Mapping[str, Any]) -> list[str]:
         problems = [
@@ -236,7 +281,7 @@ class ArtifactStore:
     def verify(self, stage: str, key: str) -> list[str]:
         """Problems found in an entry (empty list when it is sound); never modifies the store."""
         try:
-            manifest, attrs, arrays = _contents(self._open(stage, key))
+            manifest, attrs, arrays = self._contents(stage, key)
         except Exception as exc:
             return [f"unreadable: {exc}"]
         problems = self._check(manifest, arrays, attrs)
@@ -315,19 +360,8 @@ class ArtifactStore:
             raise StoreError(f"cannot commit {stage}/{key[:12]} to {self.root}: {exc}") from exc
 
     def _write_group(self, path: str, arrays: Mapping[str, np.ndarray], attrs: Mapping[str, Any], manifest: Mapping[str, Any]) -> None:
-        group = zarr.open_group(store=self._zarr_store(path, read_only=False), mode="w-")
-        for name, value in arrays.items():
-            array = np.ascontiguousarray(value)
-            group.create_array(
-                name,
-                shape=array.shape,
-                dtype=array.dtype,
-                chunks=_chunks(array),
-                compressors=_codec(array.dtype),
-                fill_value=0,
-            )[...] = array
-        group.attrs.update({_ATTRS: dict(attrs)})
-        group.attrs.update({_MANIFEST: dict(manifest)})  # last: the entry is complete once this exists
+        # the entry is published after this returns (the rename of its staging folder, or its COMMITTED marker)
+        sync(_write_group(self._zarr_store(path, read_only=False), arrays, {_ATTRS: dict(attrs), _MANIFEST: dict(manifest)}))
 
     # ----------------------------------------------------------------- maintenance
     def quarantine(self, stage: str, key: str) -> None:
