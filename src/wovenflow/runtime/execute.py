@@ -65,6 +65,7 @@ class _RecentArtifacts:
         self._run = ""
         self._entries: OrderedDict[tuple[str, str, str], tuple[dict[str, Any], dict[str, Any], int]] = OrderedDict()
         self._bytes = 0
+        self._lock = threading.Lock()  # the threads scheduler runs tasks of one process side by side
 
     def _for_run(self, run_id: str) -> None:
         if run_id != self._run:
@@ -72,24 +73,28 @@ class _RecentArtifacts:
             self._bytes, self._run = 0, run_id
 
     def get(self, run_id: str, where: tuple[str, str, str]) -> tuple[dict[str, Any], dict[str, Any]] | None:
-        self._for_run(run_id)
-        entry = self._entries.get(where)
-        if entry is None:
-            return None
-        self._entries.move_to_end(where)
-        return _copied(entry[0], entry[1])
+        with self._lock:
+            self._for_run(run_id)
+            entry = self._entries.get(where)
+            if entry is None:
+                return None
+            self._entries.move_to_end(where)
+        return _copied(entry[0], entry[1])  # the held arrays are never changed: copied outside the lock
 
     def put(self, run_id: str, where: tuple[str, str, str], arrays: Mapping[str, Any], attrs: Mapping[str, Any]) -> None:
-        self._for_run(run_id)
         size = sum(int(getattr(a, "nbytes", 0)) for a in arrays.values())
-        if size > self.limit // 4 or where in self._entries:
+        if size > self.limit // 4:
             return
         held, held_attrs = _copied(arrays, attrs)
-        self._entries[where] = (held, held_attrs, size)
-        self._bytes += size
-        while self._bytes > self.limit:
-            _, (_, _, freed) = self._entries.popitem(last=False)
-            self._bytes -= freed
+        with self._lock:
+            self._for_run(run_id)
+            if where in self._entries:
+                return
+            self._entries[where] = (held, held_attrs, size)
+            self._bytes += size
+            while self._bytes > self.limit:
+                _, (_, _, freed) = self._entries.popitem(last=False)
+                self._bytes -= freed
 
 
 def _copied(arrays: Mapping[str, Any], attrs: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, Any]]:
