@@ -140,16 +140,15 @@ def matrix_mesh_of_skins(
     if route == "embed":
         element, face, owner = face_owners_by_neighbour(tets, labels)
         probe, confidence = face_owners_by_probe(points, tets, element, face, coarse, domain)
-        witnessed = confidence >= 0.5
-        disagree = int(np.count_nonzero(witnessed & (probe != owner)))
+        disagree = int(np.count_nonzero((confidence >= 0.5) & (probe != owner)))
     else:
         matrix_ids = np.flatnonzero(labels == -1)
         element, face = boundary_faces(tets[matrix_ids])
         element = matrix_ids[element]
         owner, confidence = face_owners_by_probe(points, tets, element, face, coarse, domain)
-        witnessed = confidence >= 0.5
         disagree = 0
     centroids, normals, face_areas = face_geometry(points, tets, element, face)
+    witnessed = confidence >= 0.5
     doubtful = int(np.count_nonzero(~witnessed))
     doubtful_area = float(face_areas[~witnessed].sum())
     on_domain = owner == -1

@@ -54,10 +54,11 @@ class _RecentArtifacts:
 
     A neighbour's mesh read again by the next task then costs a copy instead of a store read (about 20 ms
     for a tow mesh's 9 arrays; a contact task reads the meshes of about ten tows, and each mesh is read by
-    the tasks of all its neighbours). Entries are immutable (content-addressed) and verified when first read; every hit hands out copies of
-    the arrays and attributes, so a stage that changes its inputs in place changes nothing here. Held for
-    one run id at a time (a new run starts empty) and within ``limit`` bytes (least recently used out
-    first; an artifact larger than a quarter of it is never held).
+    the tasks of all its neighbours). Entries are immutable (content-addressed), verified when first read
+    or committed by this process. Every hit hands out copies of the arrays and attributes, so a stage that
+    changes its inputs in place changes nothing here. Held for one run id at a time (a new run starts
+    empty) and within ``limit`` bytes (least recently used out first; an artifact larger than a quarter of
+    it is never held).
     """
 
     def __init__(self, limit: int = 256 << 20) -> None:
