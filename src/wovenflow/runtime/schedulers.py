@@ -21,6 +21,7 @@ from typing import Any
 from dask._task_spec import Task, TaskRef
 from dask.local import get_sync
 from dask.multiprocessing import get as multiprocessing_get
+from dask.threaded import ContextAwareThreadPoolExecutor
 from dask.threaded import get as threaded_get
 
 from wovenflow.errors import WovenflowError
@@ -66,7 +67,14 @@ def open_scheduler(scheduler: str, workers: int) -> Iterator[Any]:
     if scheduler == "sync":
         yield lambda graph, keys: get_sync(graph, keys)
     elif scheduler == "threads":
-        yield lambda graph, keys: threaded_get(graph, keys, num_workers=workers)
+        # a pool of our own, waited for on exit: when a task fails, dask returns at once while the other
+        # threads still run their tasks, and those wrote events into the run the caller was closing
+        # ("Directory not empty" from a failed `wovenflow validate`, once in CI)
+        threads = ContextAwareThreadPoolExecutor(workers)
+        try:
+            yield lambda graph, keys: threaded_get(graph, keys, pool=threads)
+        finally:
+            threads.shutdown(wait=True, cancel_futures=True)
     elif scheduler == "processes":
         # one pool for the whole run (every wave), not one per dask call: workers import the stages once
         from concurrent.futures import ProcessPoolExecutor

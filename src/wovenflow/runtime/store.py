@@ -465,8 +465,12 @@ class ArtifactStore:
         else:
             self._fs.pipe_file(path, text.encode())
         folder = self._join("runs", f"{run_id}.events")
-        if self._fs.exists(folder):
-            self._fs.rm(folder, recursive=True)
+        # the closed log is written: a task still running elsewhere (a dask cluster goes on with the other
+        # tasks of a failed run) may add an event meanwhile, and that must not turn the run's own outcome
+        # into an OSError; the folder then stays, and only the closed log is read
+        with contextlib.suppress(OSError):
+            if self._fs.exists(folder):
+                self._fs.rm(folder, recursive=True)
         return path
 
     def runs(self) -> list[str]:

@@ -9,7 +9,7 @@ import pytest
 from dask._task_spec import Task
 
 from wovenflow.runtime.schedulers import WORKER_ENVIRON, open_scheduler
-from wovenflow.testing.tasks import sleep_then_pid
+from wovenflow.testing.tasks import fail_with, sleep_then_pid, sleep_then_touch
 
 
 def test_two_long_tasks_ready_together_run_at_the_same_time_on_two_processes() -> None:
@@ -37,3 +37,13 @@ def test_processes_workers_run_one_blas_thread_unless_the_user_set_it(monkeypatc
         assert os.environ.get("OPENBLAS_NUM_THREADS") == "1"  # held while the pool lives: it starts workers on demand
     assert seen == {**WORKER_ENVIRON, "MKL_NUM_THREADS": "3"}
     assert "OPENBLAS_NUM_THREADS" not in os.environ and os.environ["MKL_NUM_THREADS"] == "3"  # restored
+
+
+def test_the_threads_scheduler_waits_for_running_tasks_when_one_fails(tmp_path) -> None:
+    # dask's threaded get raises as soon as a task fails; a task still running on another thread went on
+    # writing into the store after the caller had closed the run
+    done = tmp_path / "slow-done"
+    graph = {"slow": Task("slow", sleep_then_touch, str(done), 0.5), "bad": Task("bad", fail_with, "bad input")}
+    with pytest.raises(ValueError, match="bad input"), open_scheduler("threads", 2) as get:
+        get(graph, ["slow", "bad"])
+    assert done.is_file()

@@ -121,3 +121,16 @@ def test_connectivity_is_compressed_well(tmp_path: Path) -> None:
     store.commit("s", KEY, {"hexahedra": base}, {}, {})
     size = sum(p.stat().st_size for p in _chunk_files(Path(store.entry_path("s", KEY))))
     assert size < base.nbytes / 10
+
+
+def test_closing_a_run_keeps_its_log_when_a_late_event_blocks_the_removal(tmp_path, monkeypatch) -> None:
+    store = ArtifactStore(tmp_path / "store")
+    store.record_event("run-1", {"event": "started", "node": "a"})
+
+    def busy(path, recursive=False):  # what a task still writing into the folder makes rm raise
+        raise OSError(39, "Directory not empty", path)
+
+    monkeypatch.setattr(store._fs, "rm", busy)
+    path = store.close_run("run-1")
+    assert path.endswith("run-1.jsonl")
+    assert [e["node"] for e in store.run_log("run-1")] == ["a"]
