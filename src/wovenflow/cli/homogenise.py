@@ -25,6 +25,10 @@ def add_parser(sub: argparse._SubParsersAction) -> None:
                    help="ccx runs the six cases are split into (default 2 on 2 cores or more)")
     p.add_argument("--concurrent", type=_positive, default=None,
                    help="ccx runs at a time (default: all; 1 bounds the memory to one run's)")
+    p.add_argument("--threads", type=_positive, default=None,
+                   help="threads per ccx run (OMP_NUM_THREADS; default: the cores shared among the concurrent runs)")
+    p.add_argument("--timeout", type=_positive, default=3600,
+                   help="seconds the whole solve may take before ccx is stopped (default 3600)")
 
 
 def _positive(text: str) -> int:
@@ -50,7 +54,7 @@ def format_result(r: dict) -> str:
                  f"{r['dependent_nodes']} dependent nodes, {r['excluded_nodes']} tie slaves left out, {r['seconds']:.1f} s")
     if "solver" in r:
         lines.append(f"solver {', '.join(r['solver'])}: {r['processes']} ccx runs, {r['concurrent']} at a time, "
-                     f"{r['ccx_cpu_seconds']:.1f} s CPU, peak memory {max(r['ccx_peak_rss_mb']):.0f} MiB per run")
+                     f"{r.get('threads', 1)} thread(s) each, {r['ccx_cpu_seconds']:.1f} s CPU, peak memory {max(r['ccx_peak_rss_mb']):.0f} MiB per run")
     return "\n".join(lines)
 
 
@@ -60,7 +64,8 @@ def cmd_homogenise(args: argparse.Namespace) -> int:
     from wovenflow.report.homogenised import add_to_report
 
     out_dir = Path(args.out_dir)
-    result = homogenise(out_dir, solver=args.solver, processes=args.processes, concurrent=args.concurrent)
+    result = homogenise(out_dir, solver=args.solver, processes=args.processes, concurrent=args.concurrent,
+                        threads=args.threads, timeout=args.timeout)
     add_to_report(out_dir, result)
     if args.json:
         print(json.dumps(result, sort_keys=True))

@@ -192,8 +192,9 @@ def _peak_rss(pid: int) -> int:
     return 1024 * int(m.group(1)) if m else 0
 
 
-def _run_ccx(exe: str, decks: list[str], timeout: float, concurrent: int) -> tuple[list[str], str, dict[str, Any]]:
-    """Run the decks, ``concurrent`` ccx processes (one thread each) at a time.
+def _run_ccx(exe: str, decks: list[str], timeout: float, concurrent: int,
+             threads: int = 1) -> tuple[list[str], str, dict[str, Any]]:
+    """Run the decks, ``concurrent`` ccx processes (``threads`` OpenMP threads each) at a time.
 
     Returns their ``.dat`` texts, the joint log and ``{"peak_rss": [bytes per run], "cpu_seconds": s}``
     (the peak resident set sampled from ``/proc`` every 0.2 s, so up to 0.2 s of growth before exit may
@@ -212,7 +213,7 @@ def _run_ccx(exe: str, decks: list[str], timeout: float, concurrent: int) -> tup
                     (Path(tmp) / f"part{k}.inp").write_text(decks[k])
                     with open(Path(tmp) / f"part{k}.out", "w") as log:
                         running[k] = subprocess.Popen([exe, "-i", f"part{k}"], cwd=tmp, stdout=log,
-                                                      stderr=subprocess.STDOUT, env={**os.environ, "OMP_NUM_THREADS": "1"})
+                                                      stderr=subprocess.STDOUT, env={**os.environ, "OMP_NUM_THREADS": str(threads)})
                 for k, proc in list(running.items()):
                     peaks[k] = max(peaks[k], _peak_rss(proc.pid))
                     if proc.poll() is None:
@@ -240,12 +241,15 @@ def _run_ccx(exe: str, decks: list[str], timeout: float, concurrent: int) -> tup
 
 
 def homogenise(out_dir: Path, *, ccx: str = "ccx", timeout: float = 3600, processes: int | None = None,
-               solver: str | None = None, concurrent: int | None = None) -> dict[str, Any]:
+               solver: str | None = None, concurrent: int | None = None,
+               threads: int | None = None) -> dict[str, Any]:
     """Solve ``out_dir/model_ccx_periodic.inp`` and return :func:`stiffness_result` plus ``seconds``.
 
     The six load cases are split into ``processes`` ccx runs (default: 2 when the machine has 2 cores or
     more, else 1; each refactorises anyway, so splitting costs only the repeated setup), of which
-    ``concurrent`` (default: all) run at a time: ``concurrent=1`` bounds the memory to one run's. ``solver``
+    ``concurrent`` (default: all) run at a time: ``concurrent=1`` bounds the memory to one run's. Each run
+    gets ``threads`` OpenMP threads (default: the cores divided among the concurrent runs, at least 1; ccx
+    threads its element matrices and result evaluation, so a lone run of a large cell uses them). ``solver``
     (a key of :data:`SOLVERS`) replaces the deck's ``*Static, solver=`` card (default: the deck's).
     Also writes ``out_dir/homogenised.json`` and the solver log ``model_ccx_periodic.log``.
 
@@ -273,7 +277,9 @@ def homogenise(out_dir: Path, *, ccx: str = "ccx", timeout: float = 3600, proces
     start = time.perf_counter()
     parts = processes or (2 if (os.cpu_count() or 1) >= 2 else 1)
     decks = _split_deck(text, parts)
-    texts, log, usage = _run_ccx(exe, decks, timeout, concurrent or len(decks))
+    at_a_time = min(concurrent or len(decks), len(decks))
+    per_run = threads or max(1, (os.cpu_count() or 1) // at_a_time)
+    texts, log, usage = _run_ccx(exe, decks, timeout, at_a_time, per_run)
     solve_seconds = time.perf_counter() - start
     (out_dir / PERIODIC_DECK.replace(".inp", ".log")).write_text(log)
     with np.load(io.BytesIO(npz.read_bytes())) as f:
@@ -286,7 +292,8 @@ def homogenise(out_dir: Path, *, ccx: str = "ccx", timeout: float = 3600, proces
     result["ccx_peak_rss_mb"] = [round(b / 2**20, 1) for b in usage["peak_rss"]]
     result["solver"] = sorted(set(re.findall(r"^\*Static, solver=(.*)$", text, re.M | re.I)))
     result["processes"] = len(texts)
-    result["concurrent"] = min(concurrent or len(decks), len(decks))
+    result["concurrent"] = at_a_time
+    result["threads"] = per_run
     result["ccx_warnings"] = log.count("*WARNING")
     (out_dir / "homogenised.json").write_text(json.dumps(result, indent=2, sort_keys=True))
     return result

@@ -51,6 +51,7 @@ def test_direct_and_iterative_solvers_agree(tmp_path):
     iterative = homogenise(iterative_dir, solver="iterative", processes=2, concurrent=1)
     assert direct["solver"] == ["SPOOLES"] and iterative["solver"] == ["ITERATIVE CHOLESKY"]
     assert iterative["processes"] == 2 and iterative["concurrent"] == 1
+    assert direct["threads"] == 1  # two concurrent runs share the cores
     assert "solver=ITERATIVE CHOLESKY" not in (direct_dir / PERIODIC_DECK).read_text()  # the deck is left as written
     a, b = np.array(direct["stiffness"]), np.array(iterative["stiffness"])
     assert np.abs(a - b).max() / np.abs(np.diag(a)).max() < 0.005
@@ -69,3 +70,19 @@ def test_cli_solver_option(tmp_path, capsys):
     assert r["solver"] == ["ITERATIVE SCALING"] and r["processes"] == 1
     assert r["positive_definite"] and r["symmetry_error"] < 0.01
     assert main(["homogenise", str(out_dir), "--concurrent", "0"]) == 2
+    assert main(["homogenise", str(out_dir), "--timeout", "0"]) == 2
+
+
+@pytest.mark.ccx
+def test_threads_of_a_lone_run_leave_the_stiffness(tmp_path, capsys):
+    """One ccx run at a time gets the cores as OpenMP threads; its stiffness is the one-thread result to
+    rounding (ccx threads the element matrices, whose sums may come in another order)."""
+    out_dir = write_cell(tmp_path)
+    one = homogenise(out_dir, processes=1, threads=1)
+    two = homogenise(out_dir, processes=1, threads=2)
+    assert one["threads"] == 1 and two["threads"] == 2 and two["concurrent"] == 1
+    a, b = np.array(one["stiffness"]), np.array(two["stiffness"])
+    assert np.abs(a - b).max() <= 1e-9 * np.abs(np.diag(a)).max()
+    assert main(["homogenise", str(out_dir), "--processes", "1", "--threads", "2", "--timeout", "600", "--json"]) == 0
+    r = json.loads(capsys.readouterr().out.strip().splitlines()[-1])
+    assert r["threads"] == 2
