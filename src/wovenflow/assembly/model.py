@@ -17,6 +17,7 @@ import numpy as np
 from wovenflow.assembly.boundary import face_nodes, pins
 from wovenflow.assembly.cohesive import cohesive_patch
 from wovenflow.assembly.params import AssemblyParams, LoadCase
+from wovenflow.assembly.rims import rim_skins, tie_tolerance
 from wovenflow.assembly.skins import TowSkin, global_skin
 from wovenflow.assembly.ties import block_ties, ccx_ties, cohesive_master
 from wovenflow.data import DomainSurface, MatrixMesh, TowMesh, TowTouch
@@ -78,7 +79,10 @@ def assemble(
         if len(skin.rows_facing(-1)) and names[skin.tow] not in matrix.cavity_tows:
             raise GeometryError("the matrix mesh has no cavity for this tow", tow=names[skin.tow])
 
-    layers = _Layers.build(skins, points, matrix, names, read.cohesive_thickness)
+    # the cohesive layers take the rim faces of each touch patch into the patch they face (assembly/rims.py);
+    # the CalculiX deck ties the skins as classified
+    layer_skins, rims = rim_skins(skins, points, matrix, names, tie_tolerance(points, solids.hexahedra))
+    layers = _Layers.build(layer_skins, points, matrix, names, read.cohesive_thickness)
     # the blocks of a matrix meshed block by block are tied at their shared faces
     ties = layers.ties + [t[:5] for t in block_ties(matrix)]
     warnings = layers.warnings + _wedge_warnings(points, solids.wedges, solids.orientations[n_hex:])
@@ -110,6 +114,7 @@ def assemble(
         "coh8": len(layers.coh8), "coh6": len(layers.coh6),
         "ties": len(ties), "ccx_ties": len(cc), "outer_nodes": n_outer, "block_ties": len(matrix.interface_pairs),
         "skin_faces_on_boundary": int(sum(int(s.on_boundary.sum()) for s in skins)),
+        "rim_faces": rims,
         "warnings": warnings, "seconds": round(time.perf_counter() - start, 3),
     }
     return AssembledModel(

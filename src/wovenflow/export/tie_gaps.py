@@ -32,10 +32,9 @@ whole deck without it.
 
 from __future__ import annotations
 
-__all__ = ["TIE_TOLERANCE", "position_tolerance", "tolerance_comment"]
+from wovenflow.assembly.rims import TIE_TOLERANCE
 
-#: Position tolerance of every tie, as a fraction of the element size (dimensionless).
-TIE_TOLERANCE = 0.5
+__all__ = ["TIE_TOLERANCE", "position_tolerance", "tolerance_comment"]
 
 
 def position_tolerance(element_size: float) -> float:

@@ -1,0 +1,150 @@
+"""Rim faces of a touch patch: skin faces classified as facing the matrix that face the partner tow instead.
+
+Touch detection classifies a skin face of tow A as touching tow B when three or more of its nodes lie within
+the critical distance of B (the paper's touch rule); every other face is taken to face the matrix. Where the
+touch gaps are closed (``matrix.close_gaps``) the matrix is kept out of the gap and of the thin wedge where
+the two tows part, so a matrix-facing face at the rim of a touch patch can have nodes that lie farther than
+the tie's position tolerance from A's matrix cavity while lying a few hundredths of a millimetre from B.
+Tied to the cavity, the outer cohesive nodes of such a face are left untied by the solver (a free face of
+the cohesive layer inside the model).
+
+Rule (cohesive deck only): a matrix-facing skin face of A moves to the touch patch of a touching tow B when
+at least one of its nodes lies farther than the position tolerance from A's cavity and every one of its
+nodes lies within the tolerance of B's skin (the nearest such B when several). Its cohesive element is then
+a tow/tow element (half strength and toughness, like the duplicated layer of every touch face) whose outer
+nodes are slaves of the A -> B tie, whose master is B's whole continuum skin. Each patch has its own outer
+nodes, so no node is a slave twice. The distance is the one Abaqus checks: the slave node's distance to
+the master surface (its closest point on the faceted surface); Abaqus Keywords Reference ``*TIE``: slave
+nodes farther from the master surface than POSITION TOLERANCE are not tied. The CalculiX deck has no
+cohesive layer and keeps the touch classification as it is.
+
+Only the nodes of matrix-facing faces within the tolerance plus one skin edge of a partner's skin nodes are
+measured, so the cost stays with the rim, not the whole skin.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from wovenflow.assembly.skins import TowSkin
+from wovenflow.data import MatrixMesh
+from wovenflow.data.elements import TET4_FACES, tet_volumes
+from wovenflow.engines.winding import point_mesh_distances
+
+__all__ = ["TIE_TOLERANCE", "rim_skins", "tie_tolerance"]
+
+#: Position tolerance of every tie, as a fraction of the element size (dimensionless); see export/tie_gaps.py.
+TIE_TOLERANCE = 0.5
+
+#: Six tetrahedra of a hexahedron around its 0-6 diagonal (as ``export.measures.HEX_TETS``).
+_HEX_TETS = np.array([[0, 1, 2, 6], [0, 2, 3, 6], [0, 3, 7, 6], [0, 7, 4, 6], [0, 4, 5, 6], [0, 5, 1, 6]])
+
+
+def tie_tolerance(points: np.ndarray, hexahedra: np.ndarray) -> float:
+    """The ties' position tolerance (length unit): TIE_TOLERANCE x the cube root of the median hexahedron volume.
+
+    ``hexahedra`` (h, 8) are the tow elements over ``points`` (n, 3); without any, the element size is 1.
+    This is the tolerance the decks write (``export.explicit.tow_thickness`` gives the same element size).
+    """
+    if not len(hexahedra):
+        return TIE_TOLERANCE
+    volumes = tet_volumes(points, hexahedra[:, _HEX_TETS].reshape(-1, 4)).reshape(-1, 6).sum(axis=1)
+    return TIE_TOLERANCE * float(np.cbrt(np.median(volumes)))
+
+
+def _distances(points: np.ndarray, triangles: np.ndarray, query: np.ndarray) -> np.ndarray:
+    """(k,) distance of ``points[query]`` to the triangles (m, 3) of global node ids (compacted first)."""
+    if not len(query):
+        return np.zeros(0)
+    used, local = np.unique(triangles, return_inverse=True)
+    return point_mesh_distances(points[used], local.reshape(-1, 3), points[query])[0]
+
+
+def _skin_triangles(skin: TowSkin, rows: np.ndarray) -> np.ndarray:
+    """(m, 3) global node ids: the skin faces ``rows`` split into triangles."""
+    q, t, _, _ = skin.polygons(rows)
+    return np.concatenate([q[:, [0, 1, 2]], q[:, [0, 2, 3]], t]).astype(np.int64)
+
+
+def _face_nodes(skin: TowSkin, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Nodes of the skin faces ``rows``: ``(unique nodes, flat row of each face node, flat local node index)``."""
+    q, t, qr, tr = skin.polygons(rows)
+    flat_nodes = np.concatenate([q.ravel(), t.ravel()])
+    flat_rows = np.concatenate([np.repeat(qr, 4), np.repeat(tr, 3)])
+    nodes, local = np.unique(flat_nodes, return_inverse=True)
+    return nodes, flat_rows, local
+
+
+def _rim_partner(skins: Sequence[TowSkin], skin: TowSkin, points: np.ndarray, cavity: np.ndarray,
+                 tolerance: float) -> np.ndarray:
+    """(f,) partner of every skin face of ``skin`` after moving its rim faces (see the module docstring)."""
+    partner = skin.partner.copy()
+    rows = skin.rows_facing(-1)
+    touching = sorted({int(p) for p in skin.partner[~skin.on_boundary] if p >= 0})
+    if not len(rows) or not touching:
+        return partner
+    nodes, flat_rows, local = _face_nodes(skin, rows)
+    f = len(skin.partner)
+    best = np.full(f, np.inf)  # largest node distance to the chosen partner, per face row
+    choice = np.full(f, -1, dtype=np.int64)
+    to_cavity = np.full(len(nodes), -1.0)  # measured lazily: -1 = not measured
+    for other_id in touching:
+        other = skins[other_id]
+        master = _skin_triangles(other, np.flatnonzero(~other.on_boundary))
+        if not len(master):
+            continue
+        corners = np.unique(master)
+        edge = float(np.linalg.norm(points[master[:, 1]] - points[master[:, 0]], axis=1).max())
+        near = np.isfinite(cKDTree(points[corners]).query(points[nodes], distance_upper_bound=tolerance + edge)[0])
+        # faces whose every node may lie within the tolerance of this partner
+        all_near = np.ones(f, dtype=bool)
+        np.logical_and.at(all_near, flat_rows, near[local])
+        candidates = np.intersect1d(rows, np.flatnonzero(all_near))
+        if not len(candidates):
+            continue
+        measure = np.isin(flat_rows, candidates)
+        ids = np.unique(local[measure])
+        d_other = np.full(len(nodes), np.inf)
+        d_other[ids] = _distances(points, master, nodes[ids])
+        fresh = ids[to_cavity[ids] < 0]
+        to_cavity[fresh] = _distances(points, cavity, nodes[fresh]) if len(cavity) else np.inf
+        worst_other = np.zeros(f)
+        np.maximum.at(worst_other, flat_rows[measure], d_other[local[measure]])
+        worst_cavity = np.zeros(f)
+        np.maximum.at(worst_cavity, flat_rows[measure], to_cavity[local[measure]])
+        move = candidates[(worst_cavity[candidates] > tolerance) & (worst_other[candidates] <= tolerance)
+                          & (worst_other[candidates] < best[candidates])]
+        best[move] = worst_other[move]
+        choice[move] = other_id
+    moved = choice >= 0
+    partner[moved] = choice[moved]
+    return partner
+
+
+def rim_skins(skins: Sequence[TowSkin], points: np.ndarray, matrix: MatrixMesh, names: Sequence[str],
+              tolerance: float) -> tuple[list[TowSkin], dict[str, int]]:
+    """The skins with their rim faces moved to the touch patch they face, and the number moved per tow.
+
+    ``points`` are the global node coordinates (matrix nodes first, so cavity node ids need no offset);
+    ``tolerance`` the ties' position tolerance (length unit). Skins without a rim face are returned as given.
+    """
+    out: list[TowSkin] = []
+    moved: dict[str, int] = {}
+    for skin in skins:
+        name = names[skin.tow]
+        cavity = np.zeros((0, 3), np.int64)
+        if name in matrix.cavity_tows:
+            elements, faces = matrix.cavity(name)
+            cavity = np.take_along_axis(matrix.tets[elements], TET4_FACES[faces], axis=1).astype(np.int64)
+        partner = _rim_partner(skins, skin, points, cavity, tolerance)
+        count = int(np.count_nonzero(partner != skin.partner))
+        if count:
+            moved[name] = count
+            out.append(replace(skin, partner=partner))
+        else:
+            out.append(skin)
+    return out, moved
