@@ -1,6 +1,7 @@
 """Zero-thickness cohesive layers on tow skins: outer nodes per patch, COH3D8 / COH3D6 connectivity.
 
-A *patch* is the part of one tow's skin that faces one partner (the matrix or one touching tow). Each patch
+A *patch* is the part of one tow's skin that faces one partner (the matrix or one touching tow; the rim
+faces of a touch patch that face the partner rather than the cavity count as touching, ``assembly/rims.py``). Each patch
 gets its own outer nodes, so a node on the boundary between two patches is duplicated and every outer node
 belongs to exactly one patch (and so to exactly one tie). Within a patch the outer nodes are shared between
 neighbouring cohesive elements, so the layer is continuous.

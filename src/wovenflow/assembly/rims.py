@@ -11,12 +11,18 @@ the cohesive layer inside the model).
 Rule (cohesive deck only): a matrix-facing skin face of A moves to the touch patch of a touching tow B when
 at least one of its nodes lies farther than the position tolerance from A's cavity and every one of its
 nodes lies within the tolerance of B's skin (the nearest such B when several). Its cohesive element is then
-a tow/tow element (half strength and toughness, like the duplicated layer of every touch face) whose outer
-nodes are slaves of the A -> B tie, whose master is B's whole continuum skin. Each patch has its own outer
-nodes, so no node is a slave twice. The distance is the one Abaqus checks: the slave node's distance to
-the master surface (its closest point on the faceted surface); Abaqus Keywords Reference ``*TIE``: slave
-nodes farther from the master surface than POSITION TOLERANCE are not tied. The CalculiX deck has no
-cohesive layer and keeps the touch classification as it is.
+a tow/tow element (half strength and toughness, like the duplicated layer of every touch face, the paper's
+rule: both tows carry a layer there) whose outer nodes are slaves of the A -> B tie, whose master is B's
+whole continuum skin. Each patch has its own outer nodes, so no node is a slave twice (CalculiX: a node is
+the dependent node of one MPC only; Abaqus warns on a slave in two ties), and the periodic equations, which
+skip every tie slave, still skip them. A moved face never ties across matrix: matrix between a node and
+B's skin would put A's cavity nearer to the node than B, so within the tolerance.
+
+The distance is the one Abaqus checks for ``model.inp``: Abaqus Keywords Reference ``*TIE``, slave nodes
+farther from the master surface than POSITION TOLERANCE are not tied; with node-based slave surfaces it uses
+the node-to-surface formulation, each slave following the closest point of the master surface (Analysis
+User's Guide, "Mesh tie constraints"). So node distances here are to the closest point of the faceted
+surfaces (libigl). The CalculiX deck has no cohesive layer and keeps the touch classification as it is.
 
 Only the nodes of matrix-facing faces within the tolerance plus one skin edge of a partner's skin nodes are
 measured, so the cost stays with the rim, not the whole skin.

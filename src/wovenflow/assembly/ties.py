@@ -4,7 +4,8 @@ Two variants are built:
 
 * cohesive deck (Abaqus/CompDam): slave = the outer cohesive nodes of a patch; master = the matrix cavity
   faces (tow/matrix) or the partner tow's continuum skin (tow/tow). Every tow has
-  its own layer, so a touching pair gives two ties.
+  its own layer, so a touching pair gives two ties. The patches are those of the skins after
+  :func:`wovenflow.assembly.rims.rim_skins` (rim faces that face the partner, not the cavity, join the touch patch).
 * cohesive-free deck (CalculiX): the tow skin is tied directly to the cavity or to the partner's skin,
   one tie per touching pair, the side with the finer node spacing as slave (half the edge for the
   quadratic matrix faces, whose midside nodes must follow the tow face too); a node already slave in an

@@ -13,25 +13,35 @@ from the master surface than the tie's position tolerance untied, with a warning
   untied, at orthogonal distances of 0.045-0.067 mm against 0.043 mm.
 * Abaqus Keywords Reference, ``*TIE``: POSITION TOLERANCE is the distance within which slave nodes are tied;
   those farther from the master surface are not, with a warning; ``ADJUST=NO`` leaves tied slaves in place.
+  With node-based slave surfaces (as written here) Abaqus uses the node-to-surface formulation (Analysis
+  User's Guide, "Mesh tie constraints"): each slave node follows the point of the master surface closest to it.
 
 An untied node is a free surface inside the model: a crack no analyst asked for. The distance that counts is
-the solver's own (orthogonal, to a face the node projects into; not the distance to the nearest point): on a
-curved tow skin it is larger than the true gap, so the tolerance cannot be derived from measured gaps alone. Each tie gets half the
+the solver's own: for CalculiX orthogonal, to a face the node projects into (not the distance to the nearest
+point; on a curved tow skin it is larger than the true gap, so the tolerance cannot be derived from measured
+gaps alone); for Abaqus the distance to the master surface's closest point. ``testing/tie_reach.py``
+measures both. Each tie gets half the
 element size (the cube root of the median tow element volume): it covers the projection distances measured
 (at most 0.39 of it on the plain weave), and is well under a tow's thickness, so a slave is never tied across
 its tow to the far side of the cavity (both solvers take the nearest master face).
 
 Measured on the bundled plain weave (element size 0.172 mm, tolerance 0.086 mm): CalculiX ties every slave
-(0 untied, was 321) and the check modulus rises by 1.9 %, 20.25 to 20.64 GPa. In ``model.inp`` 29-36 of the
-366 tow/matrix cohesive slaves of each tow still lie beyond it (true gaps up to 0.19 mm): cohesive nodes at the
-rim of a closed touch gap, 0.023-0.030 mm from the partner tow, facing the void where the matrix was kept
-out; they stay untied (a free face of the cohesive layer there). Measuring every slave's gap in the deck
+(0 untied, was 321) and the check modulus rises by 1.9 %, 20.25 to 20.64 GPa. In ``model.inp`` 29 of the
+366 tow/matrix cohesive slaves of each tow used to lie beyond it (0.086-0.19 mm from the cavity): cohesive
+nodes at the rim of a closed touch gap, 0.023-0.030 mm from the partner tow, facing the void where the matrix
+was kept out, so a free face of the cohesive layer. The assembly now moves those rim faces (34 per tow) into
+the touch patch they face (``assembly/rims.py``): 0 slaves of any tie lie beyond the tolerance, measured as
+Abaqus measures it (distance to the master surface, ``testing/tie_reach.py``; largest 0.085 mm);
+``model_ccx.inp`` is unchanged (byte for byte), so is its check. By CalculiX's stricter face-only projection
+31-36 cavity slaves per tow would still project into no cavity face within the tolerance (60-65 before):
+nodes 0.005-0.085 mm from the cavity just outside a convex ridge of it near the rim. Measuring every slave's gap in the deck
 writer was tried and dropped: it took 5-7 s of a 1.38 M-element deck (1,485 ties), against 11 s for the
-whole deck without it.
+whole deck without it; the assembly measures the rim faces only (nodes near a partner's skin).
 """
 
 from __future__ import annotations
 
+# the rule's fraction lives with the assembly, which needs it to place the rim faces (assembly/rims.py)
 from wovenflow.assembly.rims import TIE_TOLERANCE
 
 __all__ = ["TIE_TOLERANCE", "position_tolerance", "tolerance_comment"]
