@@ -47,12 +47,12 @@ def touch_rule(tows) -> list[TowTouch]:
     return out
 
 
-def rim_case():
+def rim_case(part: float = PART):
     tows, _, matrix, domain = box_case(SHAPE, 1.0, TOWS)
     b = tows[1]
     top_edge = (np.abs(b.nodes[:, 1] - 3.0) < 1e-9) & (np.abs(b.nodes[:, 2] - 4.0) < 1e-9)
     nodes = b.nodes.copy()
-    nodes[top_edge, 1] += PART
+    nodes[top_edge, 1] += part
     tows[1] = dataclasses.replace(b, nodes=nodes)
     return tows, touch_rule(tows), matrix, domain
 
@@ -92,6 +92,19 @@ def test_every_cohesive_slave_lies_within_the_tolerance_of_its_master(model):
         assert np.count_nonzero(on_plane) == 3 * SHAPE[0]  # all three rows of the shared plane
         matrix_nodes = model.nodes[model.coh8[rows & (model.coh8_partner == -1), :4]]
         assert not np.any(np.all(np.abs(matrix_nodes[:, :, 1] - 3.0) <= PART + 1e-9, axis=1))
+
+
+@pytest.mark.parametrize("part", [0.035, 0.2, 0.45, 0.7])
+def test_a_rim_face_moves_only_when_the_partner_is_within_the_tolerance(part):
+    model = assemble(*rim_case(part), default_params())
+    tol = tolerance(model)
+    beyond = {(r.tow, r.partner): len(r.beyond(tol)) for r in tie_reach(model, tol)}
+    if part <= tol:  # every node of the rim faces within the tolerance of the partner: moved, all tied
+        assert model.report["rim_faces"] == {"tow_a": SHAPE[0], "tow_b": SHAPE[0]}
+        assert beyond == dict.fromkeys(beyond, 0)
+    else:  # the upper nodes are too far from the partner: the face stays with the matrix (nothing ties it all)
+        assert model.report["rim_faces"] == {}
+        assert beyond[(0, -1)] == beyond[(1, -1)] == SHAPE[0] + 1
 
 
 def test_the_old_classification_leaves_rim_slaves_untied():
