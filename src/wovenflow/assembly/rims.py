@@ -31,7 +31,7 @@ measured, so the cost stays with the rim, not the whole skin.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -62,12 +62,43 @@ def tie_tolerance(points: np.ndarray, hexahedra: np.ndarray) -> float:
     return TIE_TOLERANCE * float(np.cbrt(np.median(volumes)))
 
 
-def _distances(points: np.ndarray, triangles: np.ndarray, query: np.ndarray) -> np.ndarray:
-    """(k,) distance of ``points[query]`` to the triangles (m, 3) of global node ids (compacted first)."""
-    if not len(query):
-        return np.zeros(0)
-    used, local = np.unique(triangles, return_inverse=True)
-    return point_mesh_distances(points[used], local.reshape(-1, 3), points[query])[0]
+@dataclass(frozen=True)
+class _Surface:
+    """Triangles (m, 3) of global node ids with a tree over their centroids, for distances up to a bound."""
+
+    triangles: np.ndarray
+    tree: cKDTree
+    reach: float  # largest centroid-to-corner distance (length unit)
+
+    @classmethod
+    def of(cls, points: np.ndarray, triangles: np.ndarray) -> _Surface:
+        corners = points[triangles]
+        centroids = corners.mean(axis=1)
+        reach = float(np.linalg.norm(corners - centroids[:, None], axis=2).max()) if len(triangles) else 0.0
+        return cls(triangles, cKDTree(centroids.reshape(-1, 3)), reach)
+
+    def near(self, xyz: np.ndarray, bound: float) -> np.ndarray:
+        """(k,) bool: the points ``xyz`` (k, 3) may lie within ``bound`` of the surface."""
+        if not len(self.triangles) or not len(xyz):
+            return np.zeros(len(xyz), dtype=bool)
+        return np.isfinite(self.tree.query(xyz, distance_upper_bound=bound + self.reach)[0])
+
+    def distances(self, points: np.ndarray, xyz: np.ndarray, bound: float) -> np.ndarray:
+        """(k,) distance of ``xyz`` to the surface, exact up to ``bound``; larger than ``bound`` (or inf) beyond it.
+
+        Only the triangles whose centroid lies in the points' bounding box grown by ``bound`` plus their
+        reach are measured: every triangle within ``bound`` of a point is among them.
+        """
+        out = np.full(len(xyz), np.inf)
+        if not len(self.triangles) or not len(xyz):
+            return out
+        grow = bound + self.reach
+        centroids = self.tree.data
+        inside = np.all((centroids >= xyz.min(axis=0) - grow) & (centroids <= xyz.max(axis=0) + grow), axis=1)
+        if not inside.any():
+            return out
+        used, local = np.unique(self.triangles[inside], return_inverse=True)
+        return point_mesh_distances(points[used], local.reshape(-1, 3), xyz)[0]
 
 
 def _skin_triangles(skin: TowSkin, rows: np.ndarray) -> np.ndarray:
@@ -85,39 +116,37 @@ def _face_nodes(skin: TowSkin, rows: np.ndarray) -> tuple[np.ndarray, np.ndarray
     return nodes, flat_rows, local
 
 
-def _rim_partner(skins: Sequence[TowSkin], skin: TowSkin, points: np.ndarray, cavity: np.ndarray,
+def _rim_partner(skin: TowSkin, surfaces: dict[int, _Surface], points: np.ndarray, cavity: _Surface,
                  tolerance: float) -> np.ndarray:
-    """(f,) partner of every skin face of ``skin`` after moving its rim faces (see the module docstring)."""
+    """(f,) partner of every skin face of ``skin`` after moving its rim faces (see the module docstring).
+
+    ``surfaces`` maps each touching tow to its continuum skin (not on the domain boundary), the tie's master.
+    """
     partner = skin.partner.copy()
     rows = skin.rows_facing(-1)
     touching = sorted({int(p) for p in skin.partner[~skin.on_boundary] if p >= 0})
     if not len(rows) or not touching:
         return partner
     nodes, flat_rows, local = _face_nodes(skin, rows)
+    xyz = points[nodes]
     f = len(skin.partner)
     best = np.full(f, np.inf)  # largest node distance to the chosen partner, per face row
     choice = np.full(f, -1, dtype=np.int64)
     to_cavity = np.full(len(nodes), -1.0)  # measured lazily: -1 = not measured
     for other_id in touching:
-        other = skins[other_id]
-        master = _skin_triangles(other, np.flatnonzero(~other.on_boundary))
-        if not len(master):
-            continue
-        corners = np.unique(master)
-        edge = float(np.linalg.norm(points[master[:, 1]] - points[master[:, 0]], axis=1).max())
-        near = np.isfinite(cKDTree(points[corners]).query(points[nodes], distance_upper_bound=tolerance + edge)[0])
+        surface = surfaces[other_id]
         # faces whose every node may lie within the tolerance of this partner
         all_near = np.ones(f, dtype=bool)
-        np.logical_and.at(all_near, flat_rows, near[local])
+        np.logical_and.at(all_near, flat_rows, surface.near(xyz, tolerance)[local])
         candidates = np.intersect1d(rows, np.flatnonzero(all_near))
         if not len(candidates):
             continue
         measure = np.isin(flat_rows, candidates)
         ids = np.unique(local[measure])
         d_other = np.full(len(nodes), np.inf)
-        d_other[ids] = _distances(points, master, nodes[ids])
+        d_other[ids] = surface.distances(points, xyz[ids], tolerance)
         fresh = ids[to_cavity[ids] < 0]
-        to_cavity[fresh] = _distances(points, cavity, nodes[fresh]) if len(cavity) else np.inf
+        to_cavity[fresh] = cavity.distances(points, xyz[fresh], tolerance)
         worst_other = np.zeros(f)
         np.maximum.at(worst_other, flat_rows[measure], d_other[local[measure]])
         worst_cavity = np.zeros(f)
@@ -140,13 +169,22 @@ def rim_skins(skins: Sequence[TowSkin], points: np.ndarray, matrix: MatrixMesh, 
     """
     out: list[TowSkin] = []
     moved: dict[str, int] = {}
+    surfaces: dict[int, _Surface] = {}
     for skin in skins:
+        touching = sorted({int(p) for p in skin.partner[~skin.on_boundary] if p >= 0})
+        if not touching or not len(skin.rows_facing(-1)):
+            out.append(skin)
+            continue
+        for t in touching:
+            if t not in surfaces:
+                other = skins[t]
+                surfaces[t] = _Surface.of(points, _skin_triangles(other, np.flatnonzero(~other.on_boundary)))
         name = names[skin.tow]
         cavity = np.zeros((0, 3), np.int64)
         if name in matrix.cavity_tows:
             elements, faces = matrix.cavity(name)
             cavity = np.take_along_axis(matrix.tets[elements], TET4_FACES[faces], axis=1).astype(np.int64)
-        partner = _rim_partner(skins, skin, points, cavity, tolerance)
+        partner = _rim_partner(skin, surfaces, points, _Surface.of(points, cavity), tolerance)
         count = int(np.count_nonzero(partner != skin.partner))
         if count:
             moved[name] = count
