@@ -132,7 +132,7 @@ def _rim_partner(skin: TowSkin, surfaces: dict[int, _Surface], points: np.ndarra
     f = len(skin.partner)
     best = np.full(f, np.inf)  # largest node distance to the chosen partner, per face row
     choice = np.full(f, -1, dtype=np.int64)
-    to_cavity = np.full(len(nodes), -1.0)  # measured lazily: -1 = not measured
+    measured: list[tuple[int, np.ndarray, np.ndarray, np.ndarray]] = []
     for other_id in touching:
         surface = surfaces[other_id]
         # faces whose every node may lie within the tolerance of this partner
@@ -145,10 +145,16 @@ def _rim_partner(skin: TowSkin, surfaces: dict[int, _Surface], points: np.ndarra
         ids = np.unique(local[measure])
         d_other = np.full(len(nodes), np.inf)
         d_other[ids] = surface.distances(points, xyz[ids], tolerance)
-        fresh = ids[to_cavity[ids] < 0]
-        to_cavity[fresh] = cavity.distances(points, xyz[fresh], tolerance)
         worst_other = np.zeros(f)
         np.maximum.at(worst_other, flat_rows[measure], d_other[local[measure]])
+        measured.append((other_id, candidates, measure, worst_other))
+    if not measured:
+        return partner
+    # the cavity distance of every node measured above, in one pass
+    union = np.unique(np.concatenate([local[m] for _, _, m, _ in measured]))
+    to_cavity = np.zeros(len(nodes))
+    to_cavity[union] = cavity.distances(points, xyz[union], tolerance)
+    for other_id, candidates, measure, worst_other in measured:
         worst_cavity = np.zeros(f)
         np.maximum.at(worst_cavity, flat_rows[measure], to_cavity[local[measure]])
         move = candidates[(worst_cavity[candidates] > tolerance) & (worst_other[candidates] <= tolerance)
