@@ -34,9 +34,14 @@ the touch patch they face (``assembly/rims.py``): 0 slaves of any tie lie beyond
 Abaqus measures it (distance to the master surface, ``testing/tie_reach.py``; largest 0.085 mm);
 ``model_ccx.inp`` is unchanged (byte for byte), so is its check. By CalculiX's stricter face-only projection
 31-36 cavity slaves per tow would still project into no cavity face within the tolerance (60-65 before):
-nodes 0.005-0.085 mm from the cavity just outside a convex ridge of it near the rim. Measuring every slave's gap in the deck
+nodes 0.005-0.085 mm from the cavity just outside a convex ridge of it near the rim. On
+``workflows/orthogonal_3d.yaml`` (90,640 elements, tolerance 0.065 mm) 1,474 rim faces move and the cavity
+slaves beyond the tolerance drop from 1,263 of 15,424 to 99 of 14,229; those 99 lie 0.066-0.49 mm from the
+cavity and (but one) 0.09-0.45 mm from the nearest tow, voids wider than the tolerance that the matrix does
+not fill: not a rim, left as they are. Measuring every slave's gap in the deck
 writer was tried and dropped: it took 5-7 s of a 1.38 M-element deck (1,485 ties), against 11 s for the
-whole deck without it; the assembly measures the rim faces only (nodes near a partner's skin).
+whole deck without it; the assembly measures the rim faces only (nodes near a partner's skin, against
+the master triangles near them): 0.36 s of a 0.7 s assembly on the orthogonal weave (profiled, loaded machine).
 """
 
 from __future__ import annotations
