@@ -17,6 +17,7 @@ import numpy as np
 import pytest
 from synthetic_case import box_case, default_params, hex_face_nodes
 
+import wovenflow.assembly.model as model_module
 from wovenflow.assembly import assemble
 from wovenflow.assembly.rims import tie_tolerance
 from wovenflow.data import TowTouch
@@ -107,19 +108,15 @@ def test_a_rim_face_moves_only_when_the_partner_is_within_the_tolerance(part):
         assert beyond[(0, -1)] == beyond[(1, -1)] == SHAPE[0] + 1
 
 
-def test_the_old_classification_leaves_rim_slaves_untied():
+def old_assembly(monkeypatch):
+    """The model the assembly built before rim faces moved: the skins' classification as given."""
+    monkeypatch.setattr(model_module, "rim_skins", lambda skins, *args: (list(skins), {}))
+    return assemble(*rim_case(), default_params())
+
+
+def test_the_old_classification_leaves_rim_slaves_untied(monkeypatch):
     """Without the move (the classification as given), the same measure finds the rim slaves beyond it."""
-    import wovenflow.assembly.model as model_module
-
-    def unchanged(skins, points, matrix, names, tolerance):
-        return list(skins), {}
-
-    mp = pytest.MonkeyPatch()
-    mp.setattr(model_module, "rim_skins", unchanged)
-    try:
-        old = assemble(*rim_case(), default_params())
-    finally:
-        mp.undo()
+    old = old_assembly(monkeypatch)
     tol = tolerance(old)
     beyond = {(r.tow, r.partner): r.beyond(tol) for r in tie_reach(old, tol)}
     # the lower nodes of the top-row rim faces, SHAPE[0] + 1 per tow, a whole element from the cavity
@@ -127,27 +124,20 @@ def test_the_old_classification_leaves_rim_slaves_untied():
     np.testing.assert_allclose(old.nodes[beyond[(0, -1)], 2], 3.0)
 
 
-def test_no_node_is_a_slave_twice_and_the_ccx_ties_are_unchanged(model):
+def test_no_node_is_a_slave_twice_and_the_ccx_ties_are_unchanged(model, monkeypatch):
     for ccx in (False, True):
         slaves = np.concatenate([t[2] for t in model.ties(ccx=ccx)])
         assert len(slaves) == len(np.unique(slaves))
     # every outer cohesive node is a slave of exactly one tie
     outer = np.unique(np.concatenate([model.coh8[:, 4:].ravel(), model.coh6[:, 3:].ravel()]))
     np.testing.assert_array_equal(np.sort(np.concatenate([t[2] for t in model.ties()])), outer)
-    import wovenflow.assembly.model as model_module
-
-    mp = pytest.MonkeyPatch()
-    mp.setattr(model_module, "rim_skins", lambda skins, *args: (list(skins), {}))
-    try:
-        old = assemble(*rim_case(), default_params())
-    finally:
-        mp.undo()
+    old = old_assembly(monkeypatch)
     for new_tie, old_tie in zip(model.ties(ccx=True), old.ties(ccx=True), strict=True):
         for a, b in zip(new_tie[2:], old_tie[2:], strict=True):
             np.testing.assert_array_equal(a, b)
 
 
-def test_the_deck_ties_the_rim_to_the_partner_at_half_strength(model):
+def test_the_deck_puts_the_rim_in_the_tow_tow_set_tied_to_the_partner(model):
     params = default_params()
     cards = read_keywords(export_files(model, params)["model.inp"].decode())
     ties = [c for c in cards if c.keyword == "TIE"]
@@ -156,7 +146,8 @@ def test_the_deck_ties_the_rim_to_the_partner_at_half_strength(model):
     elsets = sets(cards, "ELSET")
     numbers, conn = elements(cards)["COH3D8"]
     tow_tow = np.isin(numbers, elsets["COH_TOW_TOW"])
-    # the rim elements (skin nodes within PART of the shared plane, top row) are in the tow/tow set
+    # the rim elements (skin nodes within PART of the shared plane, top row) are in the tow/tow set (half
+    # strength and toughness: test_export_decks.test_tow_tow_layers_carry_half_strength_and_toughness)
     coords = model.nodes[conn[:, :4] - 1]
     rim = np.all(np.abs(coords[:, :, 1] - 3.0) <= PART + 1e-9, axis=1) & (coords[:, :, 2].max(axis=1) > 3.5)
     assert np.count_nonzero(rim) == 2 * SHAPE[0] and np.all(tow_tow[rim])
