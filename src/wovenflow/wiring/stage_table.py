@@ -42,8 +42,11 @@ STAGES: dict[str, StageSpec] = {
         StageSpec("block_skins", 1, _MATRIX, ("manifold3d", "numpy"), "wovenflow.matrix.tasks:run_block_skins", per_tow=False),
         StageSpec("matrix_block", 2, _MATRIX, _MATRIX_ENGINES, "wovenflow.matrix.tasks:run_matrix_block", per_tow=False),
         StageSpec("matrix", 1, _MATRIX, _MATRIX_ENGINES, "wovenflow.matrix.tasks:run_matrix", per_tow=False),
-        StageSpec("assembly", 1, ("wovenflow.assembly", *_COMMON), ("numpy",), "wovenflow.assembly.tasks:run_assembly", per_tow=False),
-        StageSpec("export", 1, ("wovenflow.export", "wovenflow.assembly", *_COMMON), ("numpy", "meshio", "matplotlib"), "wovenflow.export.tasks:run_export", per_tow=False),
+        # assembly/rims.py measures rim nodes with the libigl distance of engines/winding.py
+        StageSpec("assembly", 1, ("wovenflow.assembly", "wovenflow.engines.winding", *_COMMON), ("numpy", "scipy", "libigl"),
+                  "wovenflow.assembly.tasks:run_assembly", per_tow=False),
+        StageSpec("export", 1, ("wovenflow.export", "wovenflow.assembly", "wovenflow.engines.winding", *_COMMON),
+                  ("numpy", "meshio", "matplotlib"), "wovenflow.export.tasks:run_export", per_tow=False),
     ]
 }
 
