@@ -40,7 +40,8 @@ __all__ = ["block_matrix_mesh", "block_matrix_mesh_of_skins", "block_skins", "in
 
 #: Report entries of each block kept in the joined report's ``blocks`` list.
 _BLOCK_KEYS = ("tets", "nodes", "input_triangles", "tetwild_tets", "time_tetwild_s", "time_total_s", "matrix_volume",
-               "cavity_volume_error", "radius_ratio_min", "min_dihedral_deg", "floor_met", "floor_attempts")
+               "cavity_volume_error", "volume_balance", "off_domain_area", "radius_ratio_min", "min_dihedral_deg",
+               "floor_met", "floor_attempts")
 
 
 def _boxes(domain: DomainSurface, grid: BlockGrid) -> np.ndarray:
@@ -253,6 +254,7 @@ def join_blocks(
         "nodes": len(nodes),
         **_summed_report([m.report for m in blocks], names, domain.volume),
         "time_join_s": perf_counter() - start,
+        "warnings": [f"block {b}: {w}" for b, m in enumerate(blocks) for w in m.report.get("warnings", [])],
     }
     report["time_total_s"] = report["time_blocks_s"] + report["time_join_s"]
     return matrix_of(
@@ -369,6 +371,8 @@ def _summed_report(reports: Sequence[Mapping[str, Any]], names: tuple[str, ...],
         "skin_triangles": total("skin_triangles", int),
         "input_triangles": total("input_triangles", int),
         "tetwild_tets": total("tetwild_tets", int),
+        "off_domain_faces": total("off_domain_faces", int),  # matrix missing inside a block (see matrix_warnings)
+        "off_domain_area": total("off_domain_area"),
         "time_tetwild_s": total("time_tetwild_s"),
         "floor_met": all(bool(r.get("floor_met", True)) for r in reports),  # every block at or above the quality floor
         "floor_attempts": int(sum(int(r.get("floor_attempts", 1)) for r in reports)),

@@ -19,6 +19,7 @@ from wovenflow.data.matrix import MatrixMesh
 from wovenflow.data.surface_ops import compact
 from wovenflow.data.surfaces import DomainSurface
 from wovenflow.data.towmesh import TowMesh
+from wovenflow.engines.winding import point_mesh_distances
 from wovenflow.errors import InputError, MeshQualityError
 from wovenflow.matrix.faces import (
     BOX_SIDES,
@@ -130,6 +131,7 @@ def matrix_mesh_of_skins(
     keep_tets = np.ones(len(tets), dtype=bool) if p.tet_tows else labels == -1
     kept = np.flatnonzero(keep_tets)
     limit = 2.0 * (envelope + tolerance)  # fTetWild's envelope around the coarse skins, plus their deviation
+    off_domain = off_domain_faces(points, tets, owned, domain, limit)
     points, snap_report = _snap(points, tets, kept, keep_tets, owned, clipped, domain, limit, p)
     t_faces = perf_counter()
 
@@ -171,13 +173,56 @@ def matrix_mesh_of_skins(
         "cavity_area": {n: float(areas[cavities.offsets[i] : cavities.offsets[i + 1]].sum()) for i, n in enumerate(names)},
         "clipped_skin_area": {n: surface_area(s) for n, s in zip(names, clipped, strict=True)},
         **owned.report(),
+        **off_domain,
+        "domain_area": surface_area((domain.vertices, domain.faces)),
         "tow_region_tets": len(tow_region_tets),
         "time_skins_s": t_skins - start,
         "time_mesh_s": t_mesh - t_skins,
         "time_faces_s": t_faces - t_mesh,
         "time_total_s": perf_counter() - start,
     }
+    report["warnings"] = matrix_warnings(report)
     return matrix_of(nodes, matrix_tets, cavities, boundary, tow_region_tets, tow_region_id, report)
+
+
+def off_domain_faces(points: np.ndarray, tets: np.ndarray, owned: _Owners, domain: DomainSurface, limit: float) -> dict[str, Any]:
+    """The matrix faces filed as domain faces (nothing across them) that lie off the domain: holes in the matrix.
+
+    A matrix boundary face with no tet across it must lie on the domain (within fTetWild's envelope); one
+    farther than ``limit`` (length unit) from it bounds a region where the matrix is missing (a pocket
+    that fTetWild's mesh lost) or a tow cavity with no tow tet across it. ``points`` (n, 3), ``tets``
+    (m, 4) the labelled linear mesh the faces of ``owned`` index. Returns ``off_domain_faces`` (count) and
+    ``off_domain_area`` (length unit squared), measured before the snap onto the domain.
+    """
+    on = np.flatnonzero(owned.on_domain)
+    if not len(on):
+        return {"off_domain_faces": 0, "off_domain_area": 0.0}
+    centroids, _, _ = face_geometry(points, tets, owned.element[on], owned.face[on])
+    if domain.is_box:
+        axis, upper = np.divmod(owned.side[on], 2)
+        distance = np.abs(centroids[np.arange(len(on)), axis] - domain.box[upper, axis])
+    else:
+        distance, _, _ = point_mesh_distances(domain.vertices, domain.faces, centroids)
+    off = distance > limit
+    return {"off_domain_faces": int(np.count_nonzero(off)), "off_domain_area": float(owned.area[on][off].sum())}
+
+
+#: ``off_domain_area`` above this fraction of the domain's surface area is reported as missing matrix.
+OFF_DOMAIN_AREA_LIMIT = 1e-4
+
+
+def matrix_warnings(report: Mapping[str, Any], where: str = "") -> list[str]:
+    """The warnings a matrix report carries: matrix missing inside the domain (:func:`off_domain_faces`).
+
+    ``report`` needs ``off_domain_faces``, ``off_domain_area``, ``domain_area``, ``volume_balance``;
+    ``where`` prefixes the message (``"block 12: "``).
+    """
+    area, domain_area = float(report.get("off_domain_area", 0.0)), float(report.get("domain_area", 0.0))
+    if area <= OFF_DOMAIN_AREA_LIMIT * domain_area:
+        return []
+    return [f"{where}matrix missing inside the domain: {int(report['off_domain_faces'])} matrix faces "
+            f"({area:.4g} length^2) bound no tow and lie off the domain surface; volume balance "
+            f"{100 * float(report['volume_balance']):+.2f} % (matrix + tows + closed gaps against the domain)"]
 
 
 def _checked_route(p: MatrixParams, domain: DomainSurface, clipped_to_domain: bool) -> str:

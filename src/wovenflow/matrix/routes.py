@@ -9,6 +9,15 @@ and ``i`` for tow ``i``, plus a dict of timings and counts.
            manifold3d intersection of the matrix surface with the domain, then fTetWild again on the
            trimmed surface (the remesh). Only matrix tets come out.
 ``csg``    fTetWild's CSG mode on (domain minus the union of the tows). Only matrix tets come out.
+
+fTetWild's own filter is off in the embed route and in the trim route's first mesh (``filtering=False``);
+the tets kept are those whose centroid lies inside the domain (the grown box), decided on the exact input
+(:func:`inside_domain`). fTetWild's filter judges each tet by the winding number of its *tracked* surface,
+whose faces it orients one by one from the nearest input face; where two tow skins lie on each other (the
+closed touch gaps: a weft's skin moved onto the warp below it, and the warp's onto the weft) the two input
+sheets become one tracked sheet with one orientation, so that surface is not closed and its winding number
+drops below 0.5 in the matrix near the sheet: measured on the paper cell, 1 mm wide pockets of the 0.23 mm
+matrix above the weft/warp stacks were thrown away (z+ only 94.6 % covered by matrix faces).
 """
 
 from __future__ import annotations
@@ -24,6 +33,7 @@ from wovenflow.data.elements import TET4_FACES
 from wovenflow.data.surfaces import DomainSurface
 from wovenflow.engines.manifold import intersect_meshes
 from wovenflow.engines.tetwild import tetrahedralize, tetrahedralize_csg
+from wovenflow.engines.winding import winding_numbers
 from wovenflow.errors import GeometryError
 from wovenflow.matrix.faces import boundary_faces
 from wovenflow.matrix.floor import Judged, QualityFloor, mesh_above_floor
@@ -31,7 +41,7 @@ from wovenflow.matrix.params import read_floor
 from wovenflow.matrix.skins import Skin, soup
 from wovenflow.matrix.split import label_points
 
-__all__ = ["Labelled", "route_csg", "route_embed", "route_trim"]
+__all__ = ["Labelled", "inside_domain", "route_csg", "route_embed", "route_trim"]
 
 Labelled = tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]
 
@@ -40,18 +50,32 @@ Labelled = tuple[np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]
 _NO_FLOOR = QualityFloor(min_dihedral_deg=0.0, radius_ratio_q1=0.0, attempts=1)
 
 
+def inside_domain(points: np.ndarray, tets: np.ndarray, domain: DomainSurface) -> np.ndarray:
+    """(m,) bool: the tets whose corner centroid lies inside ``domain``.
+
+    A box by its coordinates (exact), any other closed outward surface by its generalized winding number
+    (> 0.5). ``points`` (n, 3) float64, ``tets`` (m, 4+) int64 (the first four columns are the corners).
+    """
+    centroids = _centroids(points, tets)
+    if domain.is_box:
+        return np.all((centroids > domain.box[0]) & (centroids < domain.box[1]), axis=1)
+    return winding_numbers(domain.vertices, domain.faces, centroids) > 0.5
+
+
 def _tetwild(
     vertices: np.ndarray, faces: np.ndarray, params: Any, scratch: Path, floor: QualityFloor | None = None,
-    judged: Judged | None = None,
+    judged: Judged | None = None, within: DomainSurface | None = None,
 ) -> tuple[np.ndarray, np.ndarray, dict[str, Any]]:
     """Run fTetWild on a soup, again while below the quality floor (:mod:`wovenflow.matrix.floor`).
 
     ``floor`` defaults to the one the ``matrix`` params give (:func:`wovenflow.matrix.params.read_floor`);
-    ``judged`` picks the tets judged (default all).
+    ``judged`` picks the tets judged (default all). With ``within``, fTetWild's own filter is off and the
+    tets kept are those inside ``within`` (:func:`inside_domain`; see the module docstring); without it,
+    fTetWild's filter keeps the tets inside the soup (right for one closed surface, the trim's remesh).
     """
 
     def once() -> tuple[np.ndarray, np.ndarray]:
-        return tetrahedralize(
+        points, tets = tetrahedralize(
             vertices,
             faces,
             edge_length=float(params["edge_length"]),
@@ -62,8 +86,10 @@ def _tetwild(
             max_its=int(params.get("max_its", 80)),
             coarsen=bool(params.get("coarsen", False)),
             num_threads=int(params["max_threads"]),
+            filtering=within is None,
             scratch_dir=scratch,
         )
+        return points, (tets if within is None else tets[inside_domain(points, tets, within)])
 
     return mesh_above_floor(once, read_floor(params) if floor is None else floor, judged)
 
@@ -83,7 +109,8 @@ def route_embed(clipped: Sequence[Skin], domain: DomainSurface, params: Any, scr
         split[id(tets)] = label_points(_centroids(points, tets), clipped)
         return tets[split[id(tets)] == -1]
 
-    points, tets, floor = _tetwild(vertices, faces, params, scratch, judged=None if params.get("tet_tows") else matrix_tets)
+    points, tets, floor = _tetwild(vertices, faces, params, scratch, judged=None if params.get("tet_tows") else matrix_tets,
+                                   within=domain)
     t1 = perf_counter()
     labels = split[id(tets)] if id(tets) in split else label_points(_centroids(points, tets), clipped)
     t2 = perf_counter()
@@ -120,7 +147,7 @@ def route_trim(skins: Sequence[Skin], domain: DomainSurface, params: Any, scratc
         inside_box.append((v, f) if np.all((v >= lo) & (v <= hi)) else intersect_meshes((v, f), (box.vertices, box.faces), what="tow skin"))
     vertices, faces, _ = soup([(box.vertices, box.faces), *inside_box])
     t0 = perf_counter()
-    points, tets, _ = _tetwild(vertices, faces, params, scratch, floor=_NO_FLOOR)
+    points, tets, _ = _tetwild(vertices, faces, params, scratch, floor=_NO_FLOOR, within=box)
     t1 = perf_counter()
     labels = label_points(_centroids(points, tets), inside_box)
     t2 = perf_counter()

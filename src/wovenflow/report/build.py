@@ -151,6 +151,7 @@ def _matrix(inputs: ReportInputs, quality: dict[str, np.ndarray]) -> dict[str, A
         "volume": float(_chunked(tet_volumes, model.nodes, model.tets).sum()) if len(model.tets) else 0.0,
         "mean_ratio": _stats(quality["tet"], LOW_TET_RATIO),
         **{k: jsonable(rep[k]) for k in keys if k in rep},
+        "warnings": [str(w) for w in rep.get("warnings", [])],  # matrix missing inside the domain
     }
 
 

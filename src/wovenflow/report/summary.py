@@ -93,6 +93,8 @@ def report_warnings(report: Mapping[str, Any], failures: Sequence[Mapping[str, A
     if mr["below_threshold"]:
         out.append({"kind": "low_quality", "tow": None,
                     "message": f"{mr['below_threshold']} matrix tetrahedra with mean ratio < {mr['threshold']} (min {mr['min']:.3g})"})
+    for w in report["matrix"].get("warnings", []):
+        out.append({"kind": "matrix", "tow": None, "message": w})
     for w in report["assembly"]["warnings"]:
         out.append({"kind": "stage", "tow": None, "message": w})
     return out
