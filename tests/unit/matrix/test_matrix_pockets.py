@@ -127,3 +127,15 @@ def test_inside_domain_keeps_the_tets_of_the_domain_only():
     mesh = trimesh.creation.box(bounds=[[0, 0, 0], [1, 1, 0.5]])  # the same domain as a general surface
     general = DomainSurface(np.asarray(mesh.vertices), np.asarray(mesh.faces), source="box as a surface")
     assert np.array_equal(inside_domain(points, tets, general), inside)
+
+
+def test_matrix_warnings_reach_the_run_summary():
+    """A matrix report's warnings are listed among the report's warnings (kind ``matrix``)."""
+    from wovenflow.report.summary import report_warnings
+
+    message = "block 12: matrix missing inside the domain: 858 matrix faces ..."
+    report = {
+        "tows": [], "contact": {}, "volume_fractions": {"tow_volume": 1.0}, "assembly": {"warnings": []},
+        "matrix": {"mean_ratio": {"below_threshold": 0}, "warnings": [message]},
+    }
+    assert report_warnings(report, [], 0.01) == [{"kind": "matrix", "tow": None, "message": message}]
