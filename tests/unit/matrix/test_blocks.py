@@ -153,3 +153,18 @@ def test_a_block_meshed_without_a_tow_it_holds_is_refused(tmp_path):
 
 def test_interface_names_say_block_and_side():
     assert interface_side(3, "y-") == "block3:y-"
+
+
+@pytest.mark.heavy
+def test_the_join_lists_each_blocks_warnings_and_sums_the_off_domain_faces(halves):
+    """A block's missing-matrix warning reaches the joined report, named by its block; the blocks here have none."""
+    import dataclasses
+
+    tows, blocks, joined = halves
+    assert joined.report["warnings"] == [] and joined.report["off_domain_faces"] == 0
+    flagged = dataclasses.replace(blocks[1], report={**blocks[1].report, "warnings": ["matrix missing"], "off_domain_faces": 7,
+                                                     "off_domain_area": 0.5})
+    again = join_blocks([blocks[0], flagged], tows, BOX, {**PARAMS, "blocks": [2, 1, 1]})
+    assert again.report["warnings"] == ["block 1: matrix missing"]
+    assert again.report["off_domain_faces"] == 7 and again.report["off_domain_area"] == pytest.approx(0.5)
+    assert again.report["blocks"][1]["off_domain_area"] == pytest.approx(0.5)
