@@ -12,12 +12,13 @@ and ``i`` for tow ``i``, plus a dict of timings and counts.
 
 fTetWild's own filter is off in the embed route and in the trim route's first mesh (``filtering=False``);
 the tets kept are those whose centroid lies inside the domain (the grown box), decided on the exact input
-(:func:`inside_domain`). fTetWild's filter judges each tet by the winding number of its *tracked* surface,
-whose faces it orients one by one from the nearest input face; where two tow skins lie on each other (the
-closed touch gaps: a weft's skin moved onto the warp below it, and the warp's onto the weft) the two input
-sheets become one tracked sheet with one orientation, so that surface is not closed and its winding number
-drops below 0.5 in the matrix near the sheet: measured on the paper cell, 1 mm wide pockets of the 0.23 mm
-matrix above the weft/warp stacks were thrown away (z+ only 94.6 % covered by matrix faces).
+(:func:`inside_domain`), and the winding-number split on the exact skins labels the tows. fTetWild's filter
+judges each tet by the winding number of the surface it *tracked* (its ``filter_outside``, on
+``get_tracked_surface``), whose faces it orients one by one; where tow skins lie on each other (the closed
+touch gaps) that surface is evidently not a closed outward one, and matrix next to the stack was thrown
+away. Measured: three boxes stacked face on face under 0.1 of matrix lost 3.0-3.4 % of the matrix with the
+filter, 0.00 % without (two stacked boxes lost nothing); on the paper cell 1 mm pockets of the 0.23 mm of
+matrix above the weft/warp stacks were missing (face z+ 94.6 % covered by element faces).
 """
 
 from __future__ import annotations
