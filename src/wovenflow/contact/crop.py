@@ -23,7 +23,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from functools import partial
+from functools import cached_property, partial
 
 import numpy as np
 
@@ -51,8 +51,8 @@ class Crop:
         Crop triangles (same order as in the whole skin), indices into ``point_ids``.
     triangle_ids : (c,) int64
         Whole-skin index of each crop triangle.
-    triangle_map : (m,) int64
-        Crop index of each whole-skin triangle, -1 outside the crop.
+    triangle_count : int
+        Number of triangles ``m`` of the whole skin.
     core : (p,) bool
         Points all of whose triangles are in the crop (every point inside the box is core).
     lo, hi : (3,) float64
@@ -65,12 +65,19 @@ class Crop:
     point_ids: np.ndarray
     triangles: np.ndarray
     triangle_ids: np.ndarray
-    triangle_map: np.ndarray
+    triangle_count: int
     core: np.ndarray
     lo: np.ndarray
     hi: np.ndarray
     rest_lo: np.ndarray
     rest_hi: np.ndarray
+
+    @cached_property
+    def triangle_map(self) -> np.ndarray:
+        """(m,) int64 crop index of each whole-skin triangle, -1 outside the crop (built when first asked)."""
+        triangle_map = np.full(self.triangle_count, -1, dtype=np.int64)
+        triangle_map[self.triangle_ids] = np.arange(len(self.triangle_ids), dtype=np.int64)
+        return triangle_map
 
     def bounds_with(self, crop_points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Whole-skin bounding box when the crop points are at ``crop_points`` and the rest did not move."""
@@ -163,12 +170,10 @@ def _crop_of(
     point_ids = point_ids.astype(np.int64)
     local = local.reshape(-1).astype(np.int64)
     local_triangles = local.reshape(-1, 3)
-    triangle_map = np.full(len(triangles), -1, dtype=np.int64)
-    triangle_map[triangle_ids] = np.arange(len(triangle_ids), dtype=np.int64)
     # a point is core when no triangle outside the crop uses it: all its triangles are kept
     core = np.bincount(local, minlength=len(point_ids)) == counts[point_ids]
     rest_lo, rest_hi = rest_box(counts, point_ids)
-    return Crop(point_ids, local_triangles, triangle_ids, triangle_map, core, lo, hi, rest_lo, rest_hi)
+    return Crop(point_ids, local_triangles, triangle_ids, len(triangles), core, lo, hi, rest_lo, rest_hi)
 
 
 def _rest_scan(points: np.ndarray, counts: np.ndarray, point_ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -328,17 +333,25 @@ class SkinProbe:
     """Inside and distance queries on a closed skin, answered on a crop where that gives the same answer.
 
     ``crop`` (points, triangles, box) may be None: then every query runs on the whole skin.
+    ``triangles`` may be a callable that builds the whole skin's triangles when a query first needs them.
     """
 
     def __init__(
         self,
         points: np.ndarray,
-        triangles: np.ndarray,
+        triangles: np.ndarray | Callable[[], np.ndarray],
         crop: tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray] | None = None,
     ) -> None:
         self.points = points
-        self.triangles = triangles
+        self._triangles = triangles
         self.crop = crop
+
+    @property
+    def triangles(self) -> np.ndarray:
+        """(m, 3) the whole skin's triangles (a callable given is called when first needed)."""
+        if callable(self._triangles):
+            self._triangles = self._triangles()
+        return self._triangles
 
     def _whole(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         return self.points, self.triangles, np.full(len(self.triangles), -1, dtype=np.int64)

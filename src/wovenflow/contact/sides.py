@@ -24,17 +24,24 @@ class Side:
     """Whole skin ``points`` (n, 3) / ``triangles`` (m, 3) and ``bounds`` (2, 3), its ``crop``, the crop as ``part``.
 
     ``cropped`` is False when the crop is the whole skin (no crop checks needed). ``whole_skin`` builds
-    the whole :class:`Skin` (for a solve without crop).
+    the whole :class:`Skin` (for a solve without crop). ``triangles_of`` gives the whole skin's
+    triangles (built when first needed), ``extent`` the largest extent of the box of ``points``.
     """
 
     points: np.ndarray
-    triangles: np.ndarray
+    triangles_of: Callable[[], np.ndarray]
+    extent: float
     bounds: np.ndarray
     max_displacement: float
     crop: Crop
     part: Skin
     cropped: bool
     whole_skin: Callable[[], Skin]
+
+    @property
+    def triangles(self) -> np.ndarray:
+        """(m, 3) int64 the whole skin's triangles."""
+        return self.triangles_of()
 
     def whole(self, current: np.ndarray) -> Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]]:
         """The whole skin with the crop points at ``current`` (the rest never moves), on demand."""
@@ -50,7 +57,8 @@ class Side:
         """Displacement limits of the crop points ``which`` (as :meth:`Skin.limits` of the whole skin)."""
         idx = np.asarray(which, dtype=np.int64)
         thickness = local_thickness(
-            self.points, self.triangles, self.part.direction[idx], start=self.part.points[idx], probe=probe
+            self.points, self.triangles_of, self.part.direction[idx], start=self.part.points[idx], probe=probe,
+            extent=self.extent,
         )
         return self.max_displacement * thickness
 
@@ -60,14 +68,15 @@ def side_of(skin: Skin | SkinSource, lo: np.ndarray, hi: np.ndarray, cropped: bo
     if isinstance(skin, Skin):
         # the task's own skin is cropped once per neighbour: through its index
         crop = crop_triangles(skin.points, skin.triangles, lo, hi, index=skin.triangle_index)
-    else:
-        crop = crop_triangles(skin.points, skin.triangles, lo, hi, skin.triangle_boxes)
-    bounds = skin.bounds
-    if isinstance(skin, Skin):
         part = skin_part(skin, crop.point_ids, crop.triangles)
-        return Side(skin.points, skin.triangles, bounds, skin.max_displacement, crop, part, cropped, lambda: skin)
+        whole_triangles = skin.triangles
+        return Side(skin.points, lambda: whole_triangles, skin.extent, skin.bounds, skin.max_displacement, crop, part,
+                    cropped, lambda: skin)
+    crop = skin.crop(lo, hi)
     part = skin.part(crop.point_ids, crop.triangles)
-    return Side(skin.points, skin.triangles, bounds, skin.max_displacement, crop, part, cropped, skin.whole)
+    source = skin
+    return Side(skin.points, lambda: source.triangles, skin.extent, skin.bounds, skin.max_displacement, crop, part,
+                cropped, skin.whole)
 
 
 class Limits:
@@ -80,7 +89,7 @@ class Limits:
         points = side.part.points
         self.likely = np.all((points >= box[0] - reach) & (points <= box[1] + reach), axis=1)
         crop = (points, side.part.triangles, side.crop.lo, side.crop.hi) if side.cropped else None
-        self.probe = SkinProbe(side.points, side.triangles, crop)
+        self.probe = SkinProbe(side.points, side.triangles_of, crop)
 
     def _ensure(self, ids: np.ndarray) -> None:
         todo = ids[np.isnan(self.values[ids])]

@@ -13,7 +13,8 @@ from functools import cached_property
 import numpy as np
 from scipy.spatial import cKDTree
 
-from wovenflow.contact.crop import SkinProbe, TriangleIndex, column_bounds, triangle_boxes, triangle_size
+from wovenflow.contact.chunks import ChunkedSkin, chunked
+from wovenflow.contact.crop import Crop, SkinProbe, TriangleIndex, column_bounds, crop_triangles, triangle_boxes, triangle_size
 from wovenflow.data.surfaces import TowSurface
 from wovenflow.data.towmesh import TowMesh
 
@@ -25,6 +26,7 @@ __all__ = [
     "mesh_skin",
     "mesh_source",
     "node_sections",
+    "point_extent",
     "polygon_inward_normals",
     "sample_points",
     "skin_part",
@@ -87,6 +89,11 @@ class Skin:
         return triangle_size(self.triangle_boxes)
 
     @cached_property
+    def extent(self) -> float:
+        """Largest extent of the box of the points, length."""
+        return point_extent(self.points)
+
+    @cached_property
     def triangle_index(self) -> TriangleIndex:
         """The triangles sorted for repeated crops (:class:`~wovenflow.contact.crop.TriangleIndex`)."""
         return TriangleIndex(self.points, self.triangles, self.triangle_boxes)
@@ -100,7 +107,7 @@ class Skin:
         """
         idx = np.asarray(which, dtype=np.int64)
         thickness = local_thickness(
-            self.points, self.triangles, self.direction[idx], start=self.points[idx], probe=probe
+            self.points, self.triangles, self.direction[idx], start=self.points[idx], probe=probe, extent=self.extent
         )
         return self.max_displacement * thickness
 
@@ -139,12 +146,13 @@ def polygon_inward_normals(points: np.ndarray, quads: np.ndarray, triangles: np.
 
 def local_thickness(
     points: np.ndarray,
-    triangles: np.ndarray,
+    triangles: np.ndarray | Callable[[], np.ndarray],
     direction: np.ndarray,
     steps: int = 12,
     bisections: int = 6,
     start: np.ndarray | None = None,
     probe: SkinProbe | None = None,
+    extent: float | None = None,
 ) -> np.ndarray:
     """Local thickness of the tow at each start point, (k,) float64 (length).
 
@@ -155,8 +163,9 @@ def local_thickness(
     rays that never enter (a direction pointing out of the tow) get 0.
     ``start`` defaults to ``points`` (then ``direction`` is (v, 3)). ``probe`` answers the inside and
     distance queries (default: on the whole skin ``points``/``triangles``; a cropped probe gives the same).
+    ``extent`` is the largest extent of the box of ``points`` when known (:func:`point_extent`).
     """
-    extent = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
+    extent = point_extent(points) if extent is None else extent
     origin = points if start is None else np.asarray(start, dtype=np.float64)
     v = len(origin)
     if v == 0 or extent == 0.0:
@@ -310,23 +319,34 @@ def mesh_skin(mesh: TowMesh, max_displacement: float, move_direction: str) -> Sk
 class SkinSource:
     """A neighbour's skin before it is built: the crop of a pair solve builds only its own part.
 
-    ``points`` (n, 3) are the surface vertices or the mesh nodes (interior nodes unused), ``triangles``
-    (m, 3) the outward skin triangles into them. ``directions(ids)`` gives the move directions of the
-    points ``ids`` (k,) -> (k, 3), bitwise those of the whole :class:`Skin` (they are computed from all
-    the faces around each point); ``whole()`` builds the whole skin.
+    ``points`` (n, 3) are the surface vertices or the mesh nodes (interior nodes unused);
+    ``triangles_of()`` gives the outward skin triangles (m, 3) into them, built only when a query needs
+    the whole skin. ``directions(ids)`` gives the move directions of the points ``ids`` (k,) -> (k, 3),
+    bitwise those of the whole :class:`Skin` (they are computed from all the faces around each point);
+    ``whole()`` builds the whole skin. ``index`` (a mesh's stored skin index,
+    :class:`~wovenflow.contact.chunks.ChunkedSkin`) gives the box, the largest triangle and the crops
+    without a pass over the whole skin; without it they come from the triangles.
     """
 
     name: str
     role: str
     points: np.ndarray
-    triangles: np.ndarray
     max_displacement: float
     directions: Callable[[np.ndarray], np.ndarray]
     whole: Callable[[], Skin]
+    triangles_of: Callable[[], np.ndarray]
+    index: ChunkedSkin | None = None
+
+    @cached_property
+    def triangles(self) -> np.ndarray:
+        """(m, 3) int64 the whole skin's outward triangles."""
+        return self.triangles_of()
 
     @cached_property
     def bounds(self) -> np.ndarray:
         """(2, 3) bounding box of the skin points (the points the triangles use): of the triangle boxes."""
+        if self.index is not None:
+            return self.index.bounds
         lo, hi = self.triangle_boxes
         return np.stack([column_bounds(lo)[0], column_bounds(hi)[1]])
 
@@ -338,12 +358,33 @@ class SkinSource:
     @cached_property
     def triangle_size(self) -> float:
         """Diagonal of the largest triangle box (at least the longest edge)."""
+        if self.index is not None:
+            return self.index.triangle_size
         return triangle_size(self.triangle_boxes)
+
+    @cached_property
+    def extent(self) -> float:
+        """Largest extent of the box of ``points`` (as :func:`local_thickness` takes it), length."""
+        return point_extent(self.points)
+
+    def crop(self, lo: np.ndarray, hi: np.ndarray) -> Crop:
+        """The crop of the skin to ``[lo, hi]`` (:func:`~wovenflow.contact.crop.crop_triangles`)."""
+        if self.index is not None:
+            return self.index.crop(lo, hi)
+        return crop_triangles(self.points, self.triangles, lo, hi, self.triangle_boxes)
 
     def part(self, point_ids: np.ndarray, triangles: np.ndarray) -> Skin:
         """The skin of some triangles (indices into the sorted ``point_ids``), as :func:`skin_part` gives it."""
         ids = np.asarray(point_ids, dtype=np.int64)
         return _finish(self.name, self.role, ids, self.points[ids], triangles, self.directions(ids), self.max_displacement)
+
+
+def point_extent(points: np.ndarray) -> float:
+    """Largest extent of the box of ``points`` (k, 3) (``np.ptp(points, axis=0).max()``, bit for bit); 0.0 if none."""
+    if len(points) == 0:
+        return 0.0
+    box = column_bounds(points)
+    return float((box[1] - box[0]).max())
 
 
 def _around(points: np.ndarray, ids: np.ndarray, faces: np.ndarray) -> np.ndarray:
@@ -368,22 +409,21 @@ def surface_source(tow: TowSurface, max_displacement: float) -> SkinSource:
         used = np.unique(ring)
         return inward_normals(points[used], np.searchsorted(used, ring))[np.searchsorted(used, ids)]
 
-    return SkinSource(tow.name, tow.role, points, triangles, max_displacement, directions,
-                      lambda: surface_skin(tow, max_displacement))
+    return SkinSource(tow.name, tow.role, points, max_displacement, directions,
+                      lambda: surface_skin(tow, max_displacement), lambda: triangles)
 
 
 def mesh_source(mesh: TowMesh, max_displacement: float, move_direction: str) -> SkinSource:
-    """:func:`mesh_skin` of a neighbour, built per crop (``points`` are all the mesh nodes)."""
-    nodes = np.asarray(mesh.nodes, dtype=np.float64)
-    # the skin faces split once: the triangles as TowMesh.skin_triangles splits them, and the directions
-    quads, tris = mesh.skin_polygons()
-    triangles_all = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]], tris])
+    """:func:`mesh_skin` of a neighbour, built per crop (``points`` are all the mesh nodes).
 
-    def directions(ids: np.ndarray) -> np.ndarray:
-        near_quads, near_tris = _around(nodes, ids, quads), _around(nodes, ids, tris)
-        used = np.unique(np.concatenate([near_quads.ravel(), near_tris.ravel()]))
-        normals = polygon_inward_normals(nodes[used], np.searchsorted(used, near_quads), np.searchsorted(used, near_tris))
-        normals = normals[np.searchsorted(used, ids)]
+    With the mesh's stored skin index (:func:`~wovenflow.contact.chunks.chunked`) no step reads the
+    whole skin: the crops, the box, the largest triangle and the directions come from the chunks near
+    the crop. Without it (older stores, wedges) the skin faces are split once here.
+    """
+    nodes = np.asarray(mesh.nodes, dtype=np.float64)
+    index = chunked(mesh)
+
+    def centerline(ids: np.ndarray, normals: np.ndarray) -> np.ndarray:
         if move_direction != "centerline":
             return normals
         points = nodes[ids]
@@ -391,5 +431,30 @@ def mesh_source(mesh: TowMesh, max_displacement: float, move_direction: str) -> 
         norm = np.linalg.norm(toward, axis=1, keepdims=True)
         return np.where(norm > 1e-12, toward / np.where(norm > 0, norm, 1.0), normals)
 
-    return SkinSource(mesh.name, mesh.role, nodes, np.asarray(triangles_all, dtype=np.int64), max_displacement,
-                      directions, lambda: mesh_skin(mesh, max_displacement, move_direction))
+    def whole() -> Skin:
+        return mesh_skin(mesh, max_displacement, move_direction)
+
+    if index is not None:
+        chunks = index
+
+        def chunk_directions(ids: np.ndarray) -> np.ndarray:
+            near_quads = chunks.faces_around(ids)
+            used = np.unique(near_quads)
+            no_tris = np.zeros((0, 3), dtype=np.int64)
+            normals = polygon_inward_normals(nodes[used], np.searchsorted(used, near_quads), no_tris)
+            return centerline(ids, normals[np.searchsorted(used, ids)])
+
+        return SkinSource(mesh.name, mesh.role, nodes, max_displacement, chunk_directions, whole,
+                          chunks.triangles, chunks)
+
+    # the skin faces split once: the triangles as TowMesh.skin_triangles splits them, and the directions
+    quads, tris = mesh.skin_polygons()
+    triangles_all = np.asarray(np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]], tris]), dtype=np.int64)
+
+    def directions(ids: np.ndarray) -> np.ndarray:
+        near_quads, near_tris = _around(nodes, ids, quads), _around(nodes, ids, tris)
+        used = np.unique(np.concatenate([near_quads.ravel(), near_tris.ravel()]))
+        normals = polygon_inward_normals(nodes[used], np.searchsorted(used, near_quads), np.searchsorted(used, near_tris))
+        return centerline(ids, normals[np.searchsorted(used, ids)])
+
+    return SkinSource(mesh.name, mesh.role, nodes, max_displacement, directions, whole, lambda: triangles_all)

@@ -11,7 +11,10 @@ from wovenflow.data.arrays import frozen
 from wovenflow.data.elements import HEX8_FACES, WEDGE6_QUAD_FACES, WEDGE6_TRI_FACES
 from wovenflow.data.payload import register
 
-__all__ = ["TowMesh"]
+__all__ = ["SKIN_CHUNK", "TowMesh"]
+
+#: Consecutive skin-face rows per chunk of :attr:`TowMesh.skin_chunks`.
+SKIN_CHUNK = 64
 
 
 @register
@@ -45,6 +48,13 @@ class TowMesh:
     report : dict
         Quality record (counts, scaled Jacobian min/mean, aspect ratio, volumes, skin distance, axis
         angle) and what later stages did (de-penetration moves ...).
+    skin_chunks : (c, 2, 3) float64
+        Skin index (see :meth:`with_skin_index`): lower and upper corner of the box of the nodes of each
+        run of :data:`SKIN_CHUNK` consecutive skin-face rows (the last run may be shorter). Empty when
+        not computed (meshes from older stores): the contact stages then scan the whole skin.
+    skin_triangle_size : float
+        Diagonal of the largest bounding box of a triangle of :meth:`skin_triangles` (length); -1.0 when
+        not computed.
 
     """
 
@@ -60,6 +70,8 @@ class TowMesh:
     profile_axes: np.ndarray
     profile_seeds: np.ndarray
     report: dict[str, Any] = field(default_factory=dict)
+    skin_chunks: np.ndarray = field(default_factory=lambda: np.zeros((0, 2, 3)))
+    skin_triangle_size: float = -1.0
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "nodes", frozen(self.nodes, np.float64, (None, 3), "nodes"))
@@ -74,6 +86,8 @@ class TowMesh:
         p = len(self.profile_centroids)
         object.__setattr__(self, "profile_axes", frozen(self.profile_axes, np.float64, (p, 3, 3), "profile_axes"))
         object.__setattr__(self, "profile_seeds", frozen(self.profile_seeds, np.float64, (p, None, 3), "profile_seeds"))
+        object.__setattr__(self, "skin_chunks", frozen(self.skin_chunks, np.float64, (None, 2, 3), "skin_chunks"))
+        object.__setattr__(self, "skin_triangle_size", float(self.skin_triangle_size))
         for label, conn in (("hexahedra", self.hexahedra), ("wedges", self.wedges)):
             if conn.size and (conn.min() < 0 or conn.max() >= len(self.nodes)):
                 raise ValueError(f"tow {self.name}: {label} node index out of range [0, {len(self.nodes)})")
@@ -141,11 +155,59 @@ class TowMesh:
         rows = np.concatenate([quad_rows, quad_rows, tri_rows])
         return triangles, rows
 
+    @property
+    def has_skin_index(self) -> bool:
+        """True when :attr:`skin_chunks` and :attr:`skin_triangle_size` hold this mesh's skin index."""
+        f = len(self.skin_element)
+        return f > 0 and self.skin_triangle_size >= 0.0 and len(self.skin_chunks) == -(-f // SKIN_CHUNK)
+
+    def with_skin_index(self) -> TowMesh:
+        """A copy with the skin index: :attr:`skin_chunks` and :attr:`skin_triangle_size` (one pass, O(f)).
+
+        Computed once by the task that makes the nodes, so that every neighbour's task can crop this
+        skin to a box without a pass over all of it. The triangle size is the one the contact stages
+        take from the whole skin (``sqrt`` of the largest squared box diagonal), bit for bit.
+        """
+        f = len(self.skin_element)
+        if f == 0:
+            return self
+        faces = self.skin_face_nodes()
+        nodes = np.asarray(self.nodes)
+        # a triangle face repeats its first node in the fourth column (the padding does not change its box)
+        corners = np.where(faces >= 0, faces, faces[:, :1])
+        starts = np.arange(0, f, SKIN_CHUNK)
+        chunks = np.empty((len(starts), 2, 3))
+        for k in range(3):
+            values = np.ascontiguousarray(nodes[:, k])[corners]
+            chunks[:, 0, k] = np.minimum.reduceat(values.min(axis=1), starts)
+            chunks[:, 1, k] = np.maximum.reduceat(values.max(axis=1), starts)
+        size = _triangle_size(nodes, self.skin_triangles()[0])
+        return self._copy(nodes, self.report, chunks, size)
+
     def with_nodes(self, nodes: np.ndarray, report: dict[str, Any] | None = None) -> TowMesh:
-        """Return a copy with moved nodes (same connectivity) and the report updated with ``report``."""
+        """Return a copy with moved nodes (same connectivity) and the report updated with ``report``.
+
+        A mesh with a skin index gets the index of its moved nodes.
+        """
         merged = dict(self.report) if report is None else {**self.report, **report}
+        moved = self._copy(nodes, merged, np.zeros((0, 2, 3)), -1.0)
+        return moved.with_skin_index() if self.has_skin_index else moved
+
+    def _copy(self, nodes: np.ndarray, report: dict[str, Any], chunks: np.ndarray, size: float) -> TowMesh:
         return TowMesh(
             self.name, self.role, nodes, self.hexahedra, self.wedges, self.orientations,
             self.skin_element, self.skin_face, self.profile_centroids, self.profile_axes,
-            self.profile_seeds, merged,
+            self.profile_seeds, report, chunks, size,
         )
+
+
+def _triangle_size(nodes: np.ndarray, triangles: np.ndarray) -> float:
+    """Diagonal of the largest triangle bounding box (as ``contact.crop.triangle_size`` takes it)."""
+    if len(triangles) == 0:
+        return 0.0
+    d = []
+    for k in range(3):
+        column = np.ascontiguousarray(nodes[:, k])
+        a, b, c = (column[np.ascontiguousarray(triangles[:, j])] for j in range(3))
+        d.append(np.maximum(np.maximum(a, b), c) - np.minimum(np.minimum(a, b), c))
+    return float(np.sqrt((d[0] * d[0] + d[1] * d[1] + d[2] * d[2]).max()))

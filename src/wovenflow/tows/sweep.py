@@ -223,4 +223,5 @@ def sweep_tow(
         {**report, "quality": quality},
     )
     check_invariants(mesh)
-    return mesh
+    # the skin index, once here, lets every neighbour's contact task crop this skin without a whole pass
+    return mesh.with_skin_index()
