@@ -7,6 +7,7 @@ from typing import Any
 
 import numpy as np
 
+from wovenflow.contact.chunks import chunked
 from wovenflow.contact.crop import column_bounds, cropped_query, triangle_boxes, triangle_size
 from wovenflow.contact.depenetrate import ordered_neighbours
 from wovenflow.contact.params import read_params
@@ -31,26 +32,21 @@ class _LazySkin:
     For a mesh of hexahedra only, the triangles near a box come from the skin faces of the elements whose
     box meets it (a triangle is inside its element's box), numbered as in the whole
     :meth:`~wovenflow.data.towmesh.TowMesh.skin_triangles`: face row ``r`` gives triangles ``r`` and
-    ``f + r``. Other meshes build the whole skin.
+    ``f + r``. With the mesh's stored skin index (:mod:`wovenflow.contact.chunks`) they are the faces
+    whose own box meets it, found from the chunks that meet it (no pass over the whole mesh). Other
+    meshes build the whole skin.
     """
 
     def __init__(self, mesh: TowMesh) -> None:
         self.mesh = mesh
         self._whole: np.ndarray | None = None
+        self.chunks = chunked(mesh)
 
     def whole(self) -> np.ndarray:
         """(m, 3) int64 the whole skin's triangles (built once)."""
         if self._whole is None:
             self._whole = np.asarray(self.mesh.skin_triangles()[0], dtype=np.int64)
         return self._whole
-
-    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
-        """Box of the skin points, taken as the box of the nodes (without building the skin).
-
-        The two agree for a valid mesh: an interior node lies inside the skin, so within its box.
-        """
-        box = column_bounds(np.asarray(self.mesh.nodes))
-        return box[0], box[1]
 
     def near(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """``(ids (k,) sorted, triangles (k, 3))``: every triangle whose box meets ``[lo, hi]``, maybe more."""
@@ -59,13 +55,16 @@ class _LazySkin:
             ids = _meeting(self.mesh.nodes, triangles, lo, hi)
             return ids, triangles[ids]
         mesh = self.mesh
+        f = len(mesh.skin_element)
+        if self.chunks is not None:
+            rows, quads = self.chunks.faces_meeting(lo, hi)
+            return np.concatenate([rows, f + rows]), np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
         code = _plane_codes(mesh.nodes, lo, hi)
         beyond = code[mesh.hexahedra[:, 0]]
         for k in range(1, 8):
             beyond &= code[mesh.hexahedra[:, k]]
         rows = np.flatnonzero((beyond == 0)[mesh.skin_element])
         quads = np.take_along_axis(mesh.hexahedra[mesh.skin_element[rows]], HEX8_FACES[mesh.skin_face[rows]], axis=1)
-        f = len(mesh.skin_element)
         ids = np.concatenate([rows, f + rows])
         triangles = np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]]])
         return ids, triangles
@@ -245,22 +244,18 @@ def detect_touch(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mapping[s
     for other in ordered_neighbours(mesh.name, neighbours, lambda t: t.name):
         if not p.counts(mesh.role, other.role):
             continue
-        # the node box holds the skin box: a neighbour whose nodes are out of reach is skipped before its
-        # skin is built (the nodes of a tow's own skin within dc of that box are a superset of the local ones)
+        # the skin's box taken as the box of the nodes (they agree for a valid mesh: an interior node lies
+        # inside the skin): a neighbour out of reach is skipped before any of its skin is read
         node_lo, node_hi = column_bounds(other.nodes)
-        if not (np.all(node_lo <= hi) and np.all(node_hi >= lo)) or not _in_box(skin_nodes, node_lo - dc, node_hi + dc).any():
+        if not (np.all(node_lo <= hi) and np.all(node_hi >= lo)):
+            continue
+        inside = _in_box(skin_nodes, node_lo - dc, node_hi + dc)
+        local = skin_ids[inside]
+        if len(local) == 0:
             continue
         # the neighbour's skin triangles on its nodes (interior nodes unused: the queries ignore them)
         points = np.asarray(other.nodes, dtype=np.float64)
         triangles = _LazySkin(other)
-        skin_lo, skin_hi = triangles.bounds()
-        if not (np.all(skin_lo <= hi) and np.all(skin_hi >= lo)):
-            continue
-        box_lo, box_hi = skin_lo - dc, skin_hi + dc
-        inside = _in_box(skin_nodes, box_lo, box_hi)
-        local = skin_ids[inside]
-        if len(local) == 0:
-            continue
         distance, near = _distances(skin_nodes[inside], points, triangles, dc)
         found = _faces_near(faces, valid, faces_of, local, distance, near)
         if found is not None:

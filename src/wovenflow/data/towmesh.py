@@ -171,17 +171,20 @@ class TowMesh:
         f = len(self.skin_element)
         if f == 0:
             return self
-        faces = self.skin_face_nodes()
+        quads, tris, quad_rows, tri_rows = self._skin_split()
         nodes = np.asarray(self.nodes)
-        # a triangle face repeats its first node in the fourth column (the padding does not change its box)
-        corners = np.where(faces >= 0, faces, faces[:, :1])
+        # the node ids of each skin face by row; a triangle face repeats its first node (same box)
+        corners = np.empty((f, 4), dtype=np.int64)
+        corners[quad_rows] = quads
+        corners[tri_rows] = np.column_stack([tris, tris[:, 0]])
         starts = np.arange(0, f, SKIN_CHUNK)
         chunks = np.empty((len(starts), 2, 3))
+        by_corner = np.ascontiguousarray(corners.T)  # (4, f): a reduction over rows runs along contiguous memory
         for k in range(3):
-            values = np.ascontiguousarray(nodes[:, k])[corners]
-            chunks[:, 0, k] = np.minimum.reduceat(values.min(axis=1), starts)
-            chunks[:, 1, k] = np.maximum.reduceat(values.max(axis=1), starts)
-        size = _triangle_size(nodes, self.skin_triangles()[0])
+            values = np.ascontiguousarray(nodes[:, k])[by_corner]
+            chunks[:, 0, k] = np.minimum.reduceat(values.min(axis=0), starts)
+            chunks[:, 1, k] = np.maximum.reduceat(values.max(axis=0), starts)
+        size = _triangle_size(nodes, np.concatenate([quads[:, [0, 1, 2]], quads[:, [0, 2, 3]], tris]))
         return self._copy(nodes, self.report, chunks, size)
 
     def with_nodes(self, nodes: np.ndarray, report: dict[str, Any] | None = None) -> TowMesh:
@@ -190,6 +193,8 @@ class TowMesh:
         A mesh with a skin index gets the index of its moved nodes.
         """
         merged = dict(self.report) if report is None else {**self.report, **report}
+        if self.has_skin_index and np.array_equal(nodes, self.nodes):
+            return self._copy(nodes, merged, self.skin_chunks, self.skin_triangle_size)
         moved = self._copy(nodes, merged, np.zeros((0, 2, 3)), -1.0)
         return moved.with_skin_index() if self.has_skin_index else moved
 
