@@ -51,6 +51,7 @@ class ChunkedSkin:
         self.hi = np.ascontiguousarray(mesh.skin_chunks[:, 1, :].T)
         self.triangle_size = float(mesh.skin_triangle_size)
         self.faces_read = 0
+        self._around: tuple[np.ndarray, np.ndarray] | None = None
 
     @property
     def bounds(self) -> np.ndarray:
@@ -105,6 +106,7 @@ class ChunkedSkin:
         near_quads = self.quads(near_rows)
         # the triangles of every face that can use a crop point: all of the crop points' triangles
         around = near_quads[_meeting(self.nodes, near_quads, box[0], box[1])]
+        self._around = (point_ids, around)  # the faces the directions of these points read
         counts = _counts(around, point_ids)
         core = np.bincount(local, minlength=len(point_ids)) == counts
         rest_lo, rest_hi = self._rest(near, near_quads, point_ids)
@@ -134,8 +136,12 @@ class ChunkedSkin:
         """(k, 4) the skin faces (in row order) that use any of the nodes ``ids``."""
         if len(ids) == 0:
             return np.zeros((0, 4), dtype=np.int64)
-        box = column_bounds(self.nodes[ids])
-        _, quads = self.faces_meeting(box[0], box[1])
+        last = self._around
+        if last is not None and len(last[0]) == len(ids) and np.array_equal(last[0], ids):
+            quads = last[1]  # the faces that meet the box of the points of the last crop
+        else:
+            box = column_bounds(self.nodes[ids])
+            _, quads = self.faces_meeting(box[0], box[1])
         hit = np.isin(quads, ids).any(axis=1)
         return quads[hit]
 

@@ -14,7 +14,15 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from wovenflow.contact.chunks import ChunkedSkin, chunked
-from wovenflow.contact.crop import Crop, SkinProbe, TriangleIndex, column_bounds, crop_triangles, triangle_boxes, triangle_size
+from wovenflow.contact.crop import (
+    Crop,
+    SkinProbe,
+    TriangleIndex,
+    column_bounds,
+    crop_triangles,
+    triangle_boxes,
+    triangle_size,
+)
 from wovenflow.data.surfaces import TowSurface
 from wovenflow.data.towmesh import TowMesh
 
