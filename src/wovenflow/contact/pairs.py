@@ -270,6 +270,7 @@ def _solve_sides(sx: Side, sy: Side, target: float, overshoot: float, max_iterat
         sdy, tr_y = _shortfall(cy, py, wy, sx, cx, box_x, reach)
         if short_x is None:
             short_x, short_y = np.zeros(len(sdx), dtype=bool), np.zeros(len(sdy), dtype=bool)
+        assert short_y is not None  # set together with short_x
         depth = float(max(0.0, -sdx[: cuts_x[1]].min(initial=0.0), -sdy[: cuts_y[1]].min(initial=0.0)))
         initial = depth if initial is None else initial
         # the coarsest sample level short of the target (on either side) decides this iteration's
