@@ -38,16 +38,13 @@ from scipy.spatial import cKDTree
 
 from wovenflow.assembly.skins import TowSkin
 from wovenflow.data import MatrixMesh
-from wovenflow.data.elements import TET4_FACES, tet_volumes
+from wovenflow.data.elements import TET4_FACES, hex_volumes
 from wovenflow.engines.winding import point_mesh_distances
 
 __all__ = ["TIE_TOLERANCE", "rim_skins", "tie_tolerance"]
 
 #: Position tolerance of every tie, as a fraction of the element size (dimensionless); see export/tie_gaps.py.
 TIE_TOLERANCE = 0.5
-
-#: Six tetrahedra of a hexahedron around its 0-6 diagonal (as ``export.measures.HEX_TETS``).
-_HEX_TETS = np.array([[0, 1, 2, 6], [0, 2, 3, 6], [0, 3, 7, 6], [0, 7, 4, 6], [0, 4, 5, 6], [0, 5, 1, 6]])
 
 
 def tie_tolerance(points: np.ndarray, hexahedra: np.ndarray) -> float:
@@ -58,8 +55,7 @@ def tie_tolerance(points: np.ndarray, hexahedra: np.ndarray) -> float:
     """
     if not len(hexahedra):
         return TIE_TOLERANCE
-    volumes = tet_volumes(points, hexahedra[:, _HEX_TETS].reshape(-1, 4)).reshape(-1, 6).sum(axis=1)
-    return TIE_TOLERANCE * float(np.cbrt(np.median(volumes)))
+    return TIE_TOLERANCE * float(np.cbrt(np.median(hex_volumes(points, hexahedra))))
 
 
 @dataclass(frozen=True)

@@ -30,6 +30,8 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = [
+    "HEX_TETS",
+    "hex_volumes",
     "HEX8_FACES",
     "TET10_EDGES",
     "TET4_FACES",
@@ -105,3 +107,14 @@ def tet_volumes(nodes: np.ndarray, tets: np.ndarray) -> np.ndarray:
     """Signed volumes (m,) of tetrahedra from their first four (corner) nodes."""
     p = nodes[tets[:, :4]]
     return np.einsum("ij,ij->i", np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0]), p[:, 3] - p[:, 0]) / 6.0
+
+
+#: Six positive tetrahedra of a hexahedron around its 0-6 diagonal.
+HEX_TETS = np.array([[0, 1, 2, 6], [0, 2, 3, 6], [0, 3, 7, 6], [0, 7, 4, 6], [0, 4, 5, 6], [0, 5, 1, 6]])
+
+
+def hex_volumes(points: np.ndarray, hexahedra: np.ndarray) -> np.ndarray:
+    """(h,) volumes of hexahedra (sum of six tetrahedra; exact for planar faces)."""
+    if not len(hexahedra):
+        return np.zeros(0)
+    return tet_volumes(points, hexahedra[:, HEX_TETS].reshape(-1, 4)).reshape(-1, 6).sum(axis=1)

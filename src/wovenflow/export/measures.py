@@ -7,23 +7,14 @@ from typing import Any
 
 import numpy as np
 
-from wovenflow.data.elements import hex_corner_jacobians, tet_volumes
+from wovenflow.data.elements import HEX_TETS, hex_corner_jacobians, hex_volumes, tet_volumes
 from wovenflow.data.model import AssembledModel
 from wovenflow.export.materials import engineering_constants
 
 __all__ = ["HEX_TETS", "WEDGE_TETS", "bounds", "directional_modulus", "hex_volumes", "tet_mean_ratio", "wedge_volumes"]
 
-#: Six positive tetrahedra of a hexahedron around its 0-6 diagonal.
-HEX_TETS = np.array([[0, 1, 2, 6], [0, 2, 3, 6], [0, 3, 7, 6], [0, 7, 4, 6], [0, 4, 5, 6], [0, 5, 1, 6]])
 #: Three positive tetrahedra of a wedge.
 WEDGE_TETS = np.array([[0, 1, 2, 3], [1, 2, 3, 4], [2, 3, 4, 5]])
-
-
-def hex_volumes(points: np.ndarray, hexahedra: np.ndarray) -> np.ndarray:
-    """(h,) volumes of hexahedra (sum of six tetrahedra; exact for planar faces)."""
-    if not len(hexahedra):
-        return np.zeros(0)
-    return tet_volumes(points, hexahedra[:, HEX_TETS].reshape(-1, 4)).reshape(-1, 6).sum(axis=1)
 
 
 def wedge_volumes(points: np.ndarray, wedges: np.ndarray) -> np.ndarray:
