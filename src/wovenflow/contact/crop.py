@@ -27,7 +27,7 @@ from functools import cached_property, partial
 
 import numpy as np
 
-from wovenflow.contact.inside import inside_from_nearest
+from wovenflow.contact.inside import inside_from_nearest, inside_from_ring
 from wovenflow.engines.winding import point_mesh_distances, winding_numbers
 
 __all__ = ["SURE", "Crop", "SkinProbe", "TriangleIndex", "column_bounds", "crop_triangles", "cropped_query", "room_in_box", "triangle_boxes", "triangle_size"]
@@ -289,7 +289,9 @@ def cropped_query(
     if k == 0:
         return np.zeros(0), state, np.zeros(0, dtype=np.int64)
     distance, triangle, closest = point_mesh_distances(points, triangles, queries)
-    exact = distance <= room_in_box(queries, lo, hi)
+    room = room_in_box(queries, lo, hi)
+    exact = distance <= room
+    tolerance = RING_TOLERANCE * float(np.max(hi - lo))
     bad = np.flatnonzero(~exact)
     full: tuple[np.ndarray, np.ndarray, np.ndarray] | None = None
     bad_triangle = np.zeros(0, dtype=np.int64)
@@ -308,6 +310,12 @@ def cropped_query(
     if len(todo):
         decided = inside_from_nearest(queries[todo], points, triangles, triangle[todo], closest[todo])
         unsure = np.flatnonzero(decided < 0)
+        # the ring needs every triangle near the nearest point: a ball of radius distance + tolerance in the box
+        ring = unsure[room[todo[unsure]] - distance[todo[unsure]] > 2.0 * tolerance]
+        if len(ring):
+            decided[ring] = inside_from_ring(queries[todo[ring]], points, triangles, triangle[todo[ring]],
+                                             closest[todo[ring]], tolerance)
+            unsure = unsure[decided[unsure] < 0]
         if len(unsure):
             w = winding_numbers(points, triangles, queries[todo[unsure]])
             sure = np.abs(w - 0.5) >= SURE
@@ -324,9 +332,17 @@ def cropped_query(
         decided = inside_from_nearest(queries[asked], full[0], full[1], bad_triangle[sel], bad_closest[sel])
         unsure = np.flatnonzero(decided < 0)
         if len(unsure):
+            decided[unsure] = inside_from_ring(queries[asked[unsure]], full[0], full[1], bad_triangle[sel][unsure],
+                                               bad_closest[sel][unsure], tolerance)
+            unsure = unsure[decided[unsure] < 0]
+        if len(unsure):
             decided[unsure] = (winding_numbers(full[0], full[1], queries[asked[unsure]]) > 0.5).astype(np.int8)
         state[asked] = decided
     return distance, state, triangle.astype(np.int64)
+
+
+#: Feature tolerance of :func:`~wovenflow.contact.inside.inside_from_ring`, relative to the crop box's extent.
+RING_TOLERANCE = 1e-9
 
 
 class SkinProbe:

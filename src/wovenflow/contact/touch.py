@@ -42,6 +42,14 @@ class _LazySkin:
         self._whole: np.ndarray | None = None
         self.chunks = chunked(mesh)
 
+    def bounds(self) -> tuple[np.ndarray, np.ndarray]:
+        """Box ``(lo (3,), hi (3,))`` of the skin points: from the chunk boxes, else of all the nodes."""
+        if self.chunks is not None:
+            box = self.chunks.bounds
+            return box[0], box[1]
+        lo, hi = column_bounds(self.mesh.nodes)
+        return lo, hi
+
     def whole(self) -> np.ndarray:
         """(m, 3) int64 the whole skin's triangles (built once)."""
         if self._whole is None:
@@ -131,6 +139,31 @@ def _in_box(points: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
     for k in range(3):
         inside &= (points[:, k] >= lo[k]) & (points[:, k] <= hi[k])
     return inside
+
+
+class _OwnSkin:
+    """The task's own skin nodes in a box: through its skin index when it has one (no pass over them all)."""
+
+    def __init__(self, mesh: TowMesh, skin_ids: np.ndarray, skin_nodes: np.ndarray) -> None:
+        self.mesh = mesh
+        self.skin_ids = skin_ids
+        self.skin_nodes = skin_nodes
+        self.chunks = chunked(mesh)
+
+    def in_box(self, lo: np.ndarray, hi: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        """``(ids (k,) sorted, positions (k, 3))`` of the skin nodes in the box ``[lo, hi]``.
+
+        A skin node in the box lies in the box of each face that uses it, so in a face (and a chunk)
+        that meets the box: the nodes of those faces hold every answer.
+        """
+        if self.chunks is None:
+            inside = _in_box(self.skin_nodes, lo, hi)
+            return self.skin_ids[inside], self.skin_nodes[inside]
+        _, quads = self.chunks.faces_meeting(lo, hi)
+        ids = np.unique(quads)
+        points = np.asarray(self.mesh.nodes[ids])
+        inside = _in_box(points, lo, hi)
+        return ids[inside], points[inside]
 
 
 class _FacesOfNodes:
@@ -240,23 +273,23 @@ def detect_touch(mesh: TowMesh, neighbours: Sequence[TowMesh], params: Mapping[s
     lo, hi = column_bounds(skin_nodes) + np.array([[-dc], [dc]])
     f = len(faces)
     faces_of = _FacesOfNodes(faces, len(mesh.nodes))
+    own_skin = _OwnSkin(mesh, skin_ids, skin_nodes)
     candidates: list[_Candidate] = []
     for other in ordered_neighbours(mesh.name, neighbours, lambda t: t.name):
         if not p.counts(mesh.role, other.role):
             continue
-        # the skin's box taken as the box of the nodes (they agree for a valid mesh: an interior node lies
-        # inside the skin): a neighbour out of reach is skipped before any of its skin is read
-        node_lo, node_hi = column_bounds(other.nodes)
+        # the neighbour's skin triangles on its nodes (interior nodes unused: the queries ignore them)
+        triangles = _LazySkin(other)
+        # the box of its skin (the box of its nodes without the index: they agree for a valid mesh, as an
+        # interior node lies inside the skin): a neighbour out of reach is skipped before its skin is read
+        node_lo, node_hi = triangles.bounds()
         if not (np.all(node_lo <= hi) and np.all(node_hi >= lo)):
             continue
-        inside = _in_box(skin_nodes, node_lo - dc, node_hi + dc)
-        local = skin_ids[inside]
+        local, query = own_skin.in_box(node_lo - dc, node_hi + dc)
         if len(local) == 0:
             continue
-        # the neighbour's skin triangles on its nodes (interior nodes unused: the queries ignore them)
         points = np.asarray(other.nodes, dtype=np.float64)
-        triangles = _LazySkin(other)
-        distance, near = _distances(skin_nodes[inside], points, triangles, dc)
+        distance, near = _distances(query, points, triangles, dc)
         found = _faces_near(faces, valid, faces_of, local, distance, near)
         if found is not None:
             candidates.append((other.name, *found, int(near.sum())))
