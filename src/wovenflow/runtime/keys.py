@@ -48,7 +48,8 @@ def array_digest(array: np.ndarray) -> str:
     little = np.ascontiguousarray(a, dtype=a.dtype.newbyteorder("<"))
     h = hashlib.blake2b(digest_size=32)
     h.update(f"{little.dtype.str}|{list(a.shape)}|".encode())
-    h.update(little.tobytes(order="C"))
+    # the array's own buffer (C order): no copy of a large array's bytes, same digest as ``tobytes()``
+    h.update(memoryview(little).cast("B") if little.size else b"")
     return h.hexdigest()
 
 

@@ -48,6 +48,21 @@ def test_c_and_fortran_order_give_the_same_digest() -> None:
     assert array_digest(a) != array_digest(a.astype(np.float32))
 
 
+@pytest.mark.parametrize("array", [
+    np.zeros((0, 3)), np.zeros((5, 0, 2), dtype=np.int32), np.ones(7, dtype=bool), np.array(3.0),
+    np.arange(30, dtype=">i8").reshape(5, 6)[::2, 1::2], np.zeros((2, 3), dtype="<U3"),
+], ids=lambda a: f"{a.dtype}{a.shape}")
+def test_the_digest_hashes_the_bytes_of_the_canonical_array_without_a_copy(array: np.ndarray) -> None:
+    """Stores written before keep their keys: the digest is that of the C-order little-endian bytes."""
+    import hashlib
+
+    little = np.ascontiguousarray(array, dtype=array.dtype.newbyteorder("<"))
+    h = hashlib.blake2b(digest_size=32)
+    h.update(f"{little.dtype.str}|{list(array.shape)}|".encode())
+    h.update(little.tobytes(order="C"))
+    assert array_digest(array) == h.hexdigest()
+
+
 @pytest.mark.parametrize("bad", [float("nan"), float("inf"), -float("inf")])
 def test_non_finite_numbers_are_rejected(bad: float) -> None:
     with pytest.raises(ValueError, match="non-finite"):
