@@ -7,9 +7,12 @@ efficiency of the tow stages on 2 processes, and on its own to time or profile t
 
 It calls the same stage adapters as the pipeline (``wovenflow.<package>.tasks.run_<stage>``) with the same
 inputs and config slices (``wovenflow.wiring``), scheduled by their dependencies (a tow's contact
-nodes start as soon as its neighbours' inputs exist, as with dask), without the store: what it measures
-is the stage code plus pickling the artifacts between processes. Prints one JSON object (last line):
-per-stage task seconds (sum, mean, max; wall and CPU of the task), wall time, tow and element counts.
+nodes start as soon as its neighbours' inputs exist, as with dask), without the store. As in the
+pipeline, tasks pass names, not arrays: each task pickles its result to a scratch folder and loads its
+inputs from there itself (the pipeline's tasks read theirs from the store), so no central process
+copies every neighbour's mesh to every task. What it measures is the stage code plus those loads.
+Prints one JSON object (last line): per-stage task seconds (sum, mean, max; wall and CPU of the stage
+function; ``load_seconds`` and ``load_mib`` of its inputs), wall time, tow and element counts.
 """
 
 from __future__ import annotations
@@ -17,10 +20,15 @@ from __future__ import annotations
 import argparse
 import cProfile
 import dataclasses
+import hashlib
 import io
 import json
+import os
+import pickle
 import pstats
+import shutil
 import sys
+import tempfile
 import time
 from collections import defaultdict
 from collections.abc import Callable, Iterable
@@ -33,12 +41,30 @@ PER_TOW = ("tow_surface", "surface_depenetrate", "tow_profiles", "tow_mesh", "me
 _PROFILER: cProfile.Profile | None = None
 
 
+def _load(path: str) -> Any:
+    with open(path, "rb") as f:
+        return pickle.load(f)
+
+
+def _save(value: Any, path: Path) -> str:
+    partial = path.with_suffix(".part")
+    with open(partial, "wb") as f:
+        pickle.dump(value, f, protocol=pickle.HIGHEST_PROTOCOL)
+    partial.replace(path)
+    return str(path)
+
+
 def _task(
-    stage: str, inputs: dict[str, list[Any]], params: dict[str, Any], context: dict[str, Any]
-) -> tuple[Any, float, float]:
+    stage: str, input_paths: dict[str, list[str]], params: dict[str, Any], context: dict[str, Any], out: str
+) -> tuple[str, float, float, float, int]:
+    """Load the inputs, run the stage, save its result to ``out``: (path, seconds, CPU, load seconds, bytes)."""
     from wovenflow.wiring import adapter
 
     fn = adapter(stage)
+    loading = time.perf_counter()
+    inputs = {name: [_load(p) for p in paths] for name, paths in input_paths.items()}
+    loaded = sum(os.path.getsize(p) for paths in input_paths.values() for p in paths)
+    load_seconds = time.perf_counter() - loading
     start, cpu = time.perf_counter(), time.process_time()
     if _PROFILER is not None:
         _PROFILER.enable()
@@ -47,7 +73,8 @@ def _task(
     finally:
         if _PROFILER is not None:
             _PROFILER.disable()
-    return result, time.perf_counter() - start, time.process_time() - cpu
+    seconds, cpu = time.perf_counter() - start, time.process_time() - cpu
+    return _save(result, Path(out)), seconds, cpu, load_seconds, loaded
 
 
 class _Inline(Executor):
@@ -63,8 +90,18 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
                    tows: Iterable[str] | None = None) -> dict[str, Any]:
     """Run the per-tow stages of ``workflow``; return timings and counts (see the module docstring).
 
-    ``tows`` restricts the contact stages to those tows (their neighbours are still meshed).
+    ``tows`` restricts the contact stages to those tows (their neighbours are still meshed). The
+    results go to a temporary folder, removed at the end.
     """
+    folder = Path(tempfile.mkdtemp(prefix="tow-stages-"))
+    try:
+        return _run_tow_stages(folder, workflow, overrides, workers, tows)
+    finally:
+        shutil.rmtree(folder, ignore_errors=True)
+
+
+def _run_tow_stages(folder: Path, workflow: str | Path, overrides: Iterable[str], workers: int,
+                    tows: Iterable[str] | None) -> dict[str, Any]:
     from dask.multiprocessing import get_context
 
     from wovenflow.config.loading import load_workflow_file
@@ -79,10 +116,17 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
     by_label = {r.label: r for r in phase1}
     seconds: dict[str, list[float]] = defaultdict(list)
     cpu_seconds: dict[str, float] = defaultdict(float)
-    results: dict[str, Any] = {}
+    load_seconds: dict[str, float] = defaultdict(float)
+    load_bytes: dict[str, int] = defaultdict(int)
+    results: dict[str, str] = {}  # label -> the pickle of its result in ``folder``
     scratch = {"scratch_dir": str(Path.cwd())}
+
+    def output(label: str) -> str:
+        return str(folder / (hashlib.sha1(label.encode()).hexdigest()[:16] + ".pkl"))
+
     domain_req = by_label["domain"]
-    results["domain"], _, _ = _task("domain", {}, dict(domain_req.params), {**scratch, "files": domain_req.files})
+    results["domain"], *_ = _task("domain", {}, dict(domain_req.params), {**scratch, "files": domain_req.files},
+                                  output("domain"))
     # the processes scheduler's workers: dask's start method (spawn) and environment (one BLAS thread)
     pool: Executor = ProcessPoolExecutor(workers, mp_context=get_context()) if workers > 0 else _Inline()
     with environ_defaults(WORKER_ENVIRON), pool:
@@ -95,7 +139,7 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
                     if ready(r):
                         inputs = {name: [results[label] for label in labels] for name, labels in r.inputs.items()}
                         context = {**scratch, "files": dict(r.files), "label": r.label, "tow": r.tow}
-                        running[pool.submit(_task, r.stage.name, inputs, dict(r.params), context)] = r
+                        running[pool.submit(_task, r.stage.name, inputs, dict(r.params), context, output(r.label))] = r
                     else:
                         still.append(r)
                 pending = still
@@ -106,17 +150,19 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
                 done, _ = wait(list(running), return_when=FIRST_COMPLETED)
                 for future in done:
                     r = running.pop(future)
-                    results[r.label], dt, cpu = future.result()
+                    results[r.label], dt, cpu, load, size = future.result()
                     seconds[r.stage.name].append(dt)
                     cpu_seconds[r.stage.name] += cpu
+                    load_seconds[r.stage.name] += load
+                    load_bytes[r.stage.name] += size
 
         def inputs_ready(r: Any) -> bool:
             return all(label in results for labels in r.inputs.values() for label in labels)
 
         run_wave([r for r in phase1 if r.stage.name == "tow_surface"], inputs_ready)
         # with the domain, as the pipeline does: a box domain splits the matrix into blocks (model_requests)
-        neighbours = run_neighbours({"tows": [results[f"tow_surface[{s.name}]"] for s in sources],
-                                     "domain": [results["domain"]]}, by_label["neighbours"].params, scratch)
+        neighbours = run_neighbours({"tows": [_load(results[f"tow_surface[{s.name}]"]) for s in sources],
+                                     "domain": [_load(results["domain"])]}, by_label["neighbours"].params, scratch)
         wanted = set(tows) if tows is not None else None
         requests = [r for r in model_requests(wf, neighbours) if r.tow is not None]
         if wanted is not None:
@@ -133,10 +179,15 @@ def run_tow_stages(workflow: str | Path, overrides: Iterable[str] = (), workers:
                         if r.stage.name == "touch" else r for r in requests]
         run_wave(requests, inputs_ready)
     wall = time.perf_counter() - wall0
-    meshes = [v for k, v in results.items() if k.startswith("mesh_depenetrate[")]
-    hexes = sum(len(m.hexahedra) + len(m.wedges) for m in meshes)
+    hexes = 0
+    for label, path in results.items():
+        if label.startswith("mesh_depenetrate["):
+            mesh = _load(path)
+            hexes += len(mesh.hexahedra) + len(mesh.wedges)
     stages = {s: {"tasks": len(v), "seconds": round(sum(v), 3), "mean": round(sum(v) / len(v), 4),
-                  "max": round(max(v), 3), "cpu_seconds": round(cpu_seconds[s], 3)} for s, v in seconds.items() if v}
+                  "max": round(max(v), 3), "cpu_seconds": round(cpu_seconds[s], 3),
+                  "load_seconds": round(load_seconds[s], 3), "load_mib": round(load_bytes[s] / 2**20, 1)}
+              for s, v in seconds.items() if v}
     import wovenflow
 
     return {"workflow": str(workflow), "source": str(Path(wovenflow.__file__).parent), "overrides": list(overrides),
