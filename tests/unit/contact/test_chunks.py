@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from wovenflow.contact import detect_touch
+from wovenflow.contact import touch as touch_module
 from wovenflow.contact.chunks import ChunkedSkin, chunked
 from wovenflow.contact.crop import crop_triangles
 from wovenflow.contact.meshes import depenetrate_mesh, inverted_elements
@@ -83,9 +84,11 @@ def test_depenetration_and_touch_equal_the_scan(params):
     for own, other in ((mb, ma), (ma, mb)):
         new_t = detect_touch(own, [other], params)
         old_t = detect_touch(own, [_without_index(other)], params)
-        assert new_t.partners == old_t.partners == (other.name,)
+        scan_t = detect_touch(_without_index(own), [_without_index(other)], params)  # own nodes scanned too
+        assert new_t.partners == old_t.partners == scan_t.partners == (other.name,)
         assert np.array_equal(new_t.skin_partner, old_t.skin_partner)
-        assert new_t.report == old_t.report
+        assert np.array_equal(new_t.skin_partner, scan_t.skin_partner)
+        assert new_t.report == old_t.report == scan_t.report
 
 
 def _faces_read(monkeypatch, run):
@@ -103,7 +106,7 @@ def _faces_read(monkeypatch, run):
 
 
 def test_faces_read_per_pair_do_not_follow_the_neighbour_length(params, monkeypatch):
-    reads, faces = [], []
+    reads, faces, own_tested = [], [], []
     for length in (8.0, 32.0):
         a, b = _crossing(length)
         moved = depenetrate_mesh(b, [a], params)
@@ -111,8 +114,20 @@ def test_faces_read_per_pair_do_not_follow_the_neighbour_length(params, monkeypa
         depenetrate = _faces_read(monkeypatch, lambda a=a, b=b: depenetrate_mesh(b, [a], params))
         touch = _faces_read(monkeypatch, lambda a=a, moved=moved: detect_touch(moved, [a], params))
         reads.append((depenetrate, touch))
+        # the long tow's own task tests only its skin nodes in the chunks near the short neighbour
+        tested = []
+        in_box = touch_module._in_box
+        def counted_in_box(p, lo, hi, tested=tested, in_box=in_box):
+            tested.append(len(p))
+            return in_box(p, lo, hi)
+
+        monkeypatch.setattr(touch_module, "_in_box", counted_in_box)
+        detect_touch(a, [b], params)
+        monkeypatch.undo()
+        own_tested.append(sum(tested))
         faces.append(len(a.skin_element))
     assert faces[1] > 3 * faces[0]
+    assert own_tested[0] == own_tested[1] > 0
     # the same faces around the crossing, whatever the length (no fallback to the whole skin, which reads
     # every face); this symmetric pair's chunks also align the same way, so the counts are equal
     assert reads[0] == reads[1]
