@@ -213,8 +213,10 @@ def _scaling(workflow: Path, cells: list[int], workers: list[int]) -> list[dict[
             stdout, figures = _process(cmd)
             record = json.loads(stdout.strip().splitlines()[-1])
             task_seconds = sum(v["seconds"] for v in record["stages"].values())
+            load_seconds = sum(v.get("load_seconds", 0.0) for v in record["stages"].values())
             rows.append({"cells": n, "workers": w, "tows": record["tows"], "elements": record["elements"], **figures,
                          "stage_wall_s": record["wall_seconds"], "task_seconds": round(task_seconds, 2),
+                         "load_seconds": round(load_seconds, 2),
                          "stages": record["stages"], "source": record.get("source")})
     by = {(r["cells"], r["workers"]): r for r in rows}
     base = min(cells)
@@ -271,7 +273,8 @@ def _print(result: dict[str, Any]) -> None:
     for r in result.get("scaling", []):
         extra = f", parallel efficiency {r['parallel_efficiency']:.0%}" if "parallel_efficiency" in r else ""
         print(f"per-tow stages, {r['cells']:>2} cell(s), {r['workers']} worker(s): {r['tows']} tows, {r['elements']} "
-              f"elements, {r['stage_wall_s']} s wall ({r['task_seconds']} s in tasks), peak {r['peak_tree_mib']} MiB, "
+              f"elements, {r['stage_wall_s']} s wall ({r['task_seconds']} s in tasks, {r.get('load_seconds', 0.0)} s loading "
+              f"inputs), peak {r['peak_tree_mib']} MiB, "
               f"time/element x{r.get('relative_time_per_element', 1.0)}{extra}")
     if "tcp" in result:
         t = result["tcp"]
