@@ -24,15 +24,19 @@ def _skins():
     ]
 
 
+def _queries(vertices: np.ndarray, seed: int) -> np.ndarray:
+    """(6000, 3): points all over the grown box and points close to the surface (what matters for contact)."""
+    rng = np.random.default_rng(seed)
+    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
+    pad = 0.3 * (hi - lo)
+    near_surface = vertices[rng.integers(0, len(vertices), 3000)] + rng.normal(scale=0.02, size=(3000, 3))
+    return np.vstack([rng.uniform(lo - pad, hi + pad, (3000, 3)), near_surface])
+
+
 @pytest.mark.parametrize(("name", "skin"), _skins(), ids=lambda x: x if isinstance(x, str) else "")
 def test_decided_points_agree_with_the_winding_number(name, skin):
     vertices, triangles = skin
-    rng = np.random.default_rng(3)
-    lo, hi = vertices.min(axis=0), vertices.max(axis=0)
-    pad = 0.3 * (hi - lo)
-    # points all over the box and points close to the surface (the case that matters for contact)
-    near_surface = vertices[rng.integers(0, len(vertices), 3000)] + rng.normal(scale=0.02, size=(3000, 3))
-    points = np.vstack([rng.uniform(lo - pad, hi + pad, (3000, 3)), near_surface])
+    points = _queries(vertices, 3)
     distance, triangle, closest = point_mesh_distances(vertices, triangles, points)
     state = inside_from_nearest(points, vertices, triangles, triangle, closest)
     reference = winding_numbers(vertices, triangles, points) > 0.5
@@ -67,11 +71,8 @@ def test_points_on_the_surface_or_nearest_to_an_edge_are_undecided():
 @pytest.mark.parametrize(("name", "skin"), _skins(), ids=lambda x: x if isinstance(x, str) else "")
 def test_the_ring_decides_points_nearest_to_an_edge_or_a_vertex_as_the_winding_number(name, skin):
     vertices, triangles = skin
-    rng = np.random.default_rng(5)
+    points = _queries(vertices, 5)
     lo, hi = vertices.min(axis=0), vertices.max(axis=0)
-    pad = 0.3 * (hi - lo)
-    near_surface = vertices[rng.integers(0, len(vertices), 3000)] + rng.normal(scale=0.02, size=(3000, 3))
-    points = np.vstack([rng.uniform(lo - pad, hi + pad, (3000, 3)), near_surface])
     _, triangle, closest = point_mesh_distances(vertices, triangles, points)
     undecided = inside_from_nearest(points, vertices, triangles, triangle, closest) < 0
     points, triangle, closest = points[undecided], triangle[undecided], closest[undecided]
