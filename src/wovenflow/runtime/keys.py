@@ -49,7 +49,7 @@ def array_digest(array: np.ndarray) -> str:
     h = hashlib.blake2b(digest_size=32)
     h.update(f"{little.dtype.str}|{list(a.shape)}|".encode())
     # the array's own buffer (C order): no copy of a large array's bytes, same digest as ``tobytes()``
-    h.update(memoryview(little).cast("B") if little.size else b"")
+    h.update(little.data.cast("B") if little.size else b"")
     return h.hexdigest()
 
 
