@@ -35,6 +35,9 @@ __all__ = ["SURE", "Crop", "SkinProbe", "TriangleIndex", "column_bounds", "crop_
 #: A crop winding number at least this far from 1/2 decides inside / outside without the whole skin.
 SURE = 0.3
 
+#: Feature tolerance of :func:`~wovenflow.contact.inside.inside_from_ring`, relative to the crop box's extent.
+RING_TOLERANCE = 1e-9
+
 #: Whole skin on demand: ``(points (n, 3), triangles (m, 3), crop index of each triangle (m,) or -1)``.
 WholeSkin = Callable[[], tuple[np.ndarray, np.ndarray, np.ndarray]]
 
@@ -339,10 +342,6 @@ def cropped_query(
             decided[unsure] = (winding_numbers(full[0], full[1], queries[asked[unsure]]) > 0.5).astype(np.int8)
         state[asked] = decided
     return distance, state, triangle.astype(np.int64)
-
-
-#: Feature tolerance of :func:`~wovenflow.contact.inside.inside_from_ring`, relative to the crop box's extent.
-RING_TOLERANCE = 1e-9
 
 
 class SkinProbe:

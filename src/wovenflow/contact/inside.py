@@ -103,7 +103,8 @@ def inside_from_ring(
         As in :func:`inside_from_nearest`.
     tolerance : float
         Distance (length) within which ``c`` counts as on an edge or a vertex; well above the rounding of
-        ``c`` and well below the triangles' size (the callers take 1e-9 of the skin's extent).
+        ``c`` and well below the triangles' size (:func:`~wovenflow.contact.crop.cropped_query` takes
+        1e-9 of its crop box's extent).
 
     """
     k = len(points)
@@ -123,9 +124,13 @@ def inside_from_ring(
     order = np.argsort(flat, kind="stable")
     used, start = np.unique(flat[order], return_index=True)
     stop = np.append(start[1:], len(flat))
-    normals = np.cross(vertices[triangles[:, 1]] - vertices[triangles[:, 0]], vertices[triangles[:, 2]] - vertices[triangles[:, 0]])
-    scale = np.linalg.norm(normals, axis=1)
-    unit = normals / np.where(scale > 0, scale, 1.0)[:, None]
+
+    def unit(ids: np.ndarray) -> np.ndarray:
+        """(r, 3) unit normals of the triangles ``ids`` (zero for a degenerate one)."""
+        p = vertices[triangles[ids]]
+        normals = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+        scale = np.linalg.norm(normals, axis=1)
+        return normals / np.where(scale > 0, scale, 1.0)[:, None]
 
     def ring(ids: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """(owner row, slot in ``flat``) of every triangle corner at each vertex of ``ids``."""
@@ -145,7 +150,7 @@ def inside_from_ring(
         e1 = p[np.arange(len(t)), (slot + 1) % 3] - here
         e2 = p[np.arange(len(t)), (slot + 2) % 3] - here
         cos = np.einsum("ij,ij->i", e1, e2) / np.maximum(np.linalg.norm(e1, axis=1) * np.linalg.norm(e2, axis=1), np.finfo(float).tiny)
-        weighted = np.arccos(np.clip(cos, -1.0, 1.0))[:, None] * unit[t]
+        weighted = np.arccos(np.clip(cos, -1.0, 1.0))[:, None] * unit(t)
         normal = np.column_stack([np.bincount(owner, weights=weighted[:, d], minlength=len(vq)) for d in range(3)])
         features.append((vq, normal))
     eq, ej = np.nonzero(on_edge)
@@ -155,10 +160,11 @@ def inside_from_ring(
         t = corner // 3
         shares = (triangles[t] == other[owner][:, None]).any(axis=1)
         owner, t = owner[shares], t[shares]
-        normal = np.column_stack([np.bincount(owner, weights=unit[t, d], minlength=len(eq)) for d in range(3)])
+        unit_t = unit(t)
+        normal = np.column_stack([np.bincount(owner, weights=unit_t[:, d], minlength=len(eq)) for d in range(3)])
         features.append((eq, normal))
     interior = ~(at_vertex.any(axis=1) | on_edge.any(axis=1))
-    features.append((np.flatnonzero(interior), unit[triangle[interior]]))
+    features.append((np.flatnonzero(interior), unit(triangle[interior])))
     rows = np.concatenate([f[0] for f in features])
     normal = np.concatenate([f[1] for f in features])
     offset = points[rows] - closest[rows]
